@@ -1,0 +1,49 @@
+"""factory: discrete-event simulation of automated factories and of the
+fault-tolerant computers that run them.
+
+The public API::
+
+    import factory
+    scn = factory.load_scenario("scenarios/flexible_cell.toml")  # raises factory.ScenarioError
+    res = factory.run(scn, seed=7, until="8h")                  # -> factory.RunResult
+    res.kpis, res.stations, res.events, res.digest(), res.save("out/")
+"""
+
+from ._version import __version__
+from .api import RESULTS_SCHEMA_VERSION, RunResult, run
+from .cells import NODE_KINDS, ModelError, register_node_kind
+from .scenario import Model, Scenario, ScenarioError, build
+from .scenario import load as load_scenario
+from .scenario import loads as loads_scenario
+from .sim import (
+    DISTRIBUTIONS,
+    Distribution,
+    Simulation,
+    State,
+    distribution_from_spec,
+    format_duration,
+    parse_duration,
+)
+
+__all__ = [
+    "DISTRIBUTIONS",
+    "NODE_KINDS",
+    "RESULTS_SCHEMA_VERSION",
+    "Distribution",
+    "Model",
+    "ModelError",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "Simulation",
+    "State",
+    "__version__",
+    "build",
+    "distribution_from_spec",
+    "format_duration",
+    "load_scenario",
+    "loads_scenario",
+    "parse_duration",
+    "register_node_kind",
+    "run",
+]

@@ -1,0 +1,265 @@
+"""``factory.run`` and :class:`RunResult`: build, run, and compute the KPIs.
+
+>>> import factory
+>>> scn = factory.loads_scenario('''
+... [scenario]
+... name = "one"
+... until = "10h"
+... [[sources]]
+... name = "in"
+... part = "w"
+... interarrival = { dist = "exponential", mean = "60s" }
+... to = "m1"
+... [[stations]]
+... name = "m1"
+... process = { dist = "exponential", mean = "30s" }
+... to = "out"
+... [[sinks]]
+... name = "out"
+... ''')
+>>> res = factory.run(scn, seed=1)
+>>> res.kpis["parts_out"] > 0, len(res.digest())
+(True, 64)
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import math
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ._version import __version__
+from .atomic import write_text_atomic, write_with
+from .reports.kpis import line_kpis, station_table
+from .scenario.build import Model, build
+from .scenario.loader import load
+from .scenario.schema import Scenario
+from .sim.recorder import EVENT_LEVELS
+from .sim.simulation import Simulation
+from .sim.timeparse import parse_duration
+
+__all__ = ["RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "run"]
+
+#: Version of the layout of saved results (docs/results.md).
+RESULTS_SCHEMA_VERSION = 1
+
+_DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic")
+
+EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
+
+
+def default_interval(until_s: float) -> float:
+    """The default time-series interval: 1 h, or ``until / 24`` for runs under a day."""
+    return 3600.0 if until_s >= 86400.0 else until_s / 24.0
+
+
+def _versions() -> dict[str, str]:
+    out = {"factory": __version__, "python": platform.python_version()}
+    for dist in _DEPENDENCIES:
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:  # pragma: no cover
+            out[dist] = "not installed"
+    return out
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if hasattr(value, "item"):  # numpy scalars
+        return _json_safe(value.item())
+    return value
+
+
+@dataclass
+class RunResult:
+    """The results of one run (see docs/results.md for every field and file)."""
+
+    scenario: str
+    scenario_path: str
+    scenario_sha256: str
+    seed: int
+    until_s: float
+    warmup_s: float
+    kpis: dict[str, Any]
+    stations: pd.DataFrame
+    events: pd.DataFrame
+    parts: pd.DataFrame
+    timeseries: pd.DataFrame
+    events_processed: int
+    events_logged: int
+    wall_s: float
+    event_level: str
+    provenance: dict[str, Any] = field(default_factory=dict)
+    _digest: str = ""
+
+    def digest(self) -> str:
+        """Hex sha256 of the canonical event log of the whole run (from t = 0)."""
+        return self._digest
+
+    def summary(self) -> dict[str, Any]:
+        """The content of summary.json (JSON-safe: NaN becomes null)."""
+        return _json_safe(
+            {
+                "results_schema": RESULTS_SCHEMA_VERSION,
+                "scenario": self.scenario,
+                "scenario_path": self.scenario_path,
+                "scenario_sha256": self.scenario_sha256,
+                "seed": self.seed,
+                "until_s": self.until_s,
+                "warmup_s": self.warmup_s,
+                "digest": self._digest,
+                "kpis": self.kpis,
+                "events_processed": self.events_processed,
+                "events_logged": self.events_logged,
+                "events_kept": self.event_level,
+                "wall_s": self.wall_s,
+                "provenance": self.provenance,
+            }
+        )
+
+    def save(self, out_dir: str | os.PathLike[str]) -> Path:
+        """Write summary.json, stations.csv, timeseries.parquet, events.parquet and
+        parts.parquet into ``out_dir``. Each file is written atomically and
+        summary.json last, so a folder with summary.json is complete."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        write_with(out / "stations.csv", lambda p: self.stations.to_csv(p, float_format="%.10g"))
+        write_with(out / "timeseries.parquet", lambda p: self.timeseries.to_parquet(p, index=False))
+        write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
+        write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
+        write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
+        return out
+
+
+ProgressCallback = Callable[[float, float], None]
+
+
+def run(
+    scenario: Scenario | str | os.PathLike[str],
+    *,
+    seed: int | None = None,
+    until: float | str | None = None,
+    warmup: float | str | None = None,
+    bus: str = "local",
+    events: str | None = None,
+    overrides: Sequence[str] = (),
+    progress: ProgressCallback | None = None,
+) -> RunResult:
+    """Build and run a scenario; return its :class:`RunResult`.
+
+    Args:
+        scenario: a loaded :class:`Scenario` or the path of a scenario file.
+        seed: root seed (default: the scenario's ``seed``).
+        until: horizon, seconds or a duration string (default: the scenario's).
+        warmup: end of the warm-up (default: the scenario's).
+        bus: message bus of the controllers; ``"local"`` (the only one so far).
+        events: events kept: ``none``, ``summary`` or ``full`` (default: the scenario's).
+        overrides: ``key.path=value`` changes, applied when ``scenario`` is a path.
+        progress: called as ``progress(now_s, until_s)`` during the run.
+
+    Raises:
+        factory.ScenarioError: an invalid scenario file or override.
+        ValueError: an invalid argument.
+    """
+    if isinstance(scenario, Scenario):
+        if overrides:
+            raise ValueError("overrides apply to scenario files; load the scenario with them instead")
+        scn = scenario
+    else:
+        scn = load(scenario, overrides)
+    if bus != "local":
+        raise ValueError(f"bus {bus!r} is not available (expected 'local')")
+    root_seed = scn.meta.seed if seed is None else seed
+    if isinstance(root_seed, bool) or not isinstance(root_seed, int) or root_seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, got {root_seed!r}")
+    until_s = scn.meta.until if until is None else parse_duration(until)
+    warmup_s = scn.meta.warmup if warmup is None else parse_duration(warmup)
+    if not until_s > 0:
+        raise ValueError(f"until must be > 0, got {until!r}")
+    if not 0 <= warmup_s < until_s:
+        raise ValueError(f"warmup must be >= 0 and before until ({until_s:g} s), got {warmup_s:g} s")
+    level = scn.results.events if events is None else events
+    if level not in EVENT_LEVELS:
+        raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {level!r}")
+    interval = scn.results.interval or default_interval(until_s)
+
+    sim = Simulation(root_seed, events=level)
+    model = build(scn, sim)
+    t0 = time.perf_counter()
+    sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
+    sim.finish()
+    wall = time.perf_counter() - t0
+    return _result(model, scn, root_seed, until_s, warmup_s, wall)
+
+
+def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: float, wall: float) -> RunResult:
+    sim = model.sim
+    rec = sim.recorder
+    parts = pd.DataFrame(rec.parts.as_dict())
+    parts = parts.astype({"id": "int64", "entered_s": "float64", "left_s": "float64"})
+    kpis = line_kpis(
+        parts,
+        warmup_s=warmup_s,
+        until_s=until_s,
+        wip_mean=rec.wip.mean(),
+        wip_start=rec.wip_at_warmup if warmup_s > 0 else 0,
+        wip_end=len(rec.live),
+    )
+    raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
+    stations = station_table(raw, until_s - warmup_s)
+    events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
+    events = events.astype({"time_s": "float64", "part": "int64"})
+    ts = pd.DataFrame(rec.series)
+    if rec.level != "none":
+        states = events[events["kind"] == "state"]
+        ts_states = pd.DataFrame(
+            {
+                "time_s": states["time_s"].to_numpy(),
+                "interval_s": float("nan"),
+                "entity": states["entity"].to_numpy(),
+                "metric": "state",
+                "value": float("nan"),
+                "state": states["info"].to_numpy(),
+            }
+        )
+        ts = pd.concat([ts, ts_states], ignore_index=True) if len(ts_states) else ts
+    ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
+    ts["state"] = ts["state"].astype("string")
+    provenance = {
+        "versions": _versions(),
+        "scenario_sha256": scn.sha256,
+        "results_schema": RESULTS_SCHEMA_VERSION,
+    }
+    return RunResult(
+        scenario=scn.name,
+        scenario_path=scn.path,
+        scenario_sha256=scn.sha256,
+        seed=seed,
+        until_s=until_s,
+        warmup_s=warmup_s,
+        kpis=kpis,
+        stations=stations,
+        events=events,
+        parts=parts,
+        timeseries=ts,
+        events_processed=sim.events_processed(),
+        events_logged=rec.n_events,
+        wall_s=wall,
+        event_level=rec.level,
+        provenance=provenance,
+        _digest=rec.digest(),
+    )

@@ -1,0 +1,94 @@
+"""Material-flow stations on the kernel: sources, sinks, buffers, machines,
+conveyors, bowl feeders, magazines, robots, vision and manual stations,
+assembly, failures, repair crews, maintenance and shifts.
+
+Each node kind registers itself in :data:`NODE_KINDS` (see
+:func:`register_node_kind`); the scenario loader builds its schema from there.
+"""
+
+from .assembly import Assembly, AssemblyConfig
+from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
+from .config import Config, RouteSpec
+from .conveyor import Conveyor, ConveyorConfig
+from .failures import (
+    CalendarConfig,
+    CrewConfig,
+    FailureModeConfig,
+    MaintenanceConfig,
+    RepairCrews,
+    breakdown,
+)
+from .feeder import BowlFeeder, BowlFeederConfig, HopperConfig, JamConfig
+from .machine import Machine, MachineConfig
+from .manual import Manual, ManualConfig, OperatorPoolConfig
+from .node import (
+    NODE_KINDS,
+    BuildContext,
+    DowntimeConfig,
+    EquipmentConfig,
+    EquipmentNode,
+    Node,
+    NodeConfig,
+    kinds_in,
+    register_node_kind,
+)
+from .queues import Inlet, ModelError, Queue, TypedQueue
+from .robot import GripperConfig, PickConfig, Robot, RobotConfig
+from .server import Server, Stop
+from .sink import Sink, SinkConfig
+from .source import ScheduleEntry, Source, SourceConfig
+from .vision import Vision, VisionConfig
+
+__all__ = [
+    "NODE_KINDS",
+    "Assembly",
+    "AssemblyConfig",
+    "BowlFeeder",
+    "BowlFeederConfig",
+    "Buffer",
+    "BufferConfig",
+    "BuildContext",
+    "CalendarConfig",
+    "Config",
+    "Conveyor",
+    "ConveyorConfig",
+    "CrewConfig",
+    "DowntimeConfig",
+    "EquipmentConfig",
+    "EquipmentNode",
+    "FailureModeConfig",
+    "GripperConfig",
+    "HopperConfig",
+    "Inlet",
+    "JamConfig",
+    "Machine",
+    "MachineConfig",
+    "Magazine",
+    "MagazineConfig",
+    "MaintenanceConfig",
+    "Manual",
+    "ManualConfig",
+    "ModelError",
+    "Node",
+    "NodeConfig",
+    "OperatorPoolConfig",
+    "PickConfig",
+    "Queue",
+    "RepairCrews",
+    "Robot",
+    "RobotConfig",
+    "RouteSpec",
+    "ScheduleEntry",
+    "Server",
+    "Sink",
+    "SinkConfig",
+    "Source",
+    "SourceConfig",
+    "Stop",
+    "TypedQueue",
+    "Vision",
+    "VisionConfig",
+    "breakdown",
+    "kinds_in",
+    "register_node_kind",
+]

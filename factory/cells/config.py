@@ -1,0 +1,251 @@
+"""Typed, validated configuration shared by the material-flow components.
+
+Each component declares its configuration as a frozen pydantic model derived
+from :class:`Config`; the scenario loader composes them. Field types carry
+their unit: :data:`Seconds` accepts ``"90s"``, ``"5m"``, ``"2h"``, ``"1d"`` or
+a number of seconds; :data:`Dist` accepts a distribution table
+(``{ dist = "exponential", mean = "5m" }``) or a plain duration (``fixed``).
+
+Validation errors are raised as ``PydanticCustomError`` whose context may carry
+``sub`` (a sub-key of the field that is at fault), so the scenario loader can
+point at the exact key.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    PlainValidator,
+    WithJsonSchema,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from ..sim.distributions import Distribution, DistributionError, distribution_from_spec
+from ..sim.timeparse import DurationError, parse_duration
+
+__all__ = [
+    "NAME_PATTERN",
+    "Config",
+    "Count",
+    "Dist",
+    "Name",
+    "PositiveCount",
+    "PositiveSeconds",
+    "Probability",
+    "RouteSpec",
+    "Route",
+    "Seconds",
+    "config_error",
+    "show_value",
+]
+
+#: Names of nodes, crews, calendars, templates and part types.
+NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+
+
+def config_error(message: str, sub: str | None = None) -> PydanticCustomError:
+    """An error with a ready message; ``sub`` names a sub-key at fault."""
+    ctx: dict[str, Any] = {"what": message}
+    if sub is not None:
+        ctx["sub"] = sub
+    return PydanticCustomError("factory", "{what}", ctx)
+
+
+class Config(BaseModel):
+    """Base of every component configuration: frozen, unknown keys refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    #: Short description of the table for docs/scenarios.md.
+    doc_title: ClassVar[str] = ""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            allowed = sorted(f.alias or n for n, f in cls.model_fields.items())
+            for key in data:
+                if key not in allowed:
+                    raise PydanticCustomError(
+                        "unknown_key",
+                        "unknown key (expected one of: {allowed})",
+                        {"key": str(key), "allowed": ", ".join(allowed)},
+                    )
+        elif not isinstance(data, BaseModel):
+            raise config_error(f"got {show_value(data)} (expected a table)")
+        return data
+
+
+def show_value(value: Any) -> str:
+    """A short rendering of a scenario value for error messages."""
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+def _seconds(value: Any) -> float:
+    try:
+        s = parse_duration(value)
+    except DurationError as exc:
+        raise config_error(str(exc)) from None
+    if s < 0:
+        raise config_error(f"got {show_value(value)} (expected a duration >= 0)")
+    return s
+
+
+def _positive_seconds(value: Any) -> float:
+    s = _seconds(value)
+    if not s > 0:
+        raise config_error(f"got {show_value(value)} (expected a duration > 0)")
+    return s
+
+
+def _dist(value: Any) -> Distribution:
+    if isinstance(value, Distribution):
+        return value
+    if not isinstance(value, dict | str | int | float) or isinstance(value, bool):
+        raise config_error(
+            f"got {show_value(value)} (expected a distribution table such as "
+            "{ dist = \"exponential\", mean = \"5m\" } or a duration)"
+        )
+    try:
+        return distribution_from_spec(value, time=True)
+    except DistributionError as exc:
+        if isinstance(value, dict):
+            raise config_error(exc.message, sub=exc.param) from None
+        raise config_error(exc.message) from None
+
+
+def _probability(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise config_error(f"got {show_value(value)} (expected a probability between 0 and 1)")
+    v = float(value)
+    if not (0.0 <= v <= 1.0):
+        raise config_error(f"got {value!r} (expected a probability between 0 and 1)")
+    return v
+
+
+def _count(value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise config_error(f"got {show_value(value)} (expected a whole number >= {minimum})")
+    if value < minimum:
+        raise config_error(f"got {value} (expected a whole number >= {minimum})")
+    return int(value)
+
+
+def _name(value: Any) -> str:
+    if not isinstance(value, str):
+        raise config_error(f"got {show_value(value)} (expected a name)")
+    if not NAME_PATTERN.match(value):
+        raise config_error(
+            f"got {value!r} (expected a name of letters, digits, '_', '-' and '.', starting with a letter or '_')"
+        )
+    return value
+
+
+#: A duration in seconds, >= 0 (``"90s"``, ``"5m"``, ``"2h"``, ``"1d"`` or a number).
+Seconds = Annotated[float, PlainValidator(_seconds), WithJsonSchema({"type": ["string", "number"]})]
+#: A duration in seconds, > 0.
+PositiveSeconds = Annotated[
+    float, PlainValidator(_positive_seconds), WithJsonSchema({"type": ["string", "number"]})
+]
+#: A time distribution (seconds): a table with ``dist`` and its parameters, or a duration.
+Dist = Annotated[Distribution, PlainValidator(_dist), WithJsonSchema({"type": ["object", "string", "number"]})]
+#: A probability in [0, 1].
+Probability = Annotated[float, PlainValidator(_probability), WithJsonSchema({"type": "number"})]
+#: A whole number >= 0.
+Count = Annotated[int, PlainValidator(lambda v: _count(v, 0)), WithJsonSchema({"type": "integer"})]
+#: A whole number >= 1.
+PositiveCount = Annotated[int, PlainValidator(lambda v: _count(v, 1)), WithJsonSchema({"type": "integer"})]
+#: A name (``m1``, ``R07``, ``bowl-1``).
+Name = Annotated[str, PlainValidator(_name), WithJsonSchema({"type": "string"})]
+
+
+@dataclass(frozen=True)
+class RouteSpec:
+    """Where a node sends a finished part.
+
+    ``kind`` is ``"fixed"`` (one target), ``"probability"`` (``targets`` with
+    ``probabilities``) or ``"by_part"`` (``by_part`` maps part types to targets;
+    ``"*"`` is the default).
+    """
+
+    kind: str
+    targets: tuple[str, ...]
+    probabilities: tuple[float, ...] = ()
+    by_part: tuple[tuple[str, str], ...] = ()
+
+    def names(self) -> tuple[str, ...]:
+        """Every node this route may send to."""
+        return self.targets
+
+
+def _route(value: Any) -> RouteSpec:
+    if isinstance(value, RouteSpec):
+        return value
+    if isinstance(value, str):
+        return RouteSpec("fixed", (_name(value),))
+    if not isinstance(value, dict):
+        raise config_error(
+            f"got {show_value(value)} (expected a node name, a probability table "
+            "{ a = 0.3, b = 0.7 } or { by_part = { type = \"node\" } })"
+        )
+    if not value:
+        raise config_error("got an empty table (expected at least one target)")
+    if "by_part" in value:
+        if len(value) != 1:
+            other = next(k for k in value if k != "by_part")
+            raise config_error(
+                "a route with by_part takes no other keys (expected only by_part)", sub=str(other)
+            )
+        table = value["by_part"]
+        if not isinstance(table, dict) or not table:
+            raise config_error(
+                f"got {show_value(table)} (expected a table of part type = node name)", sub="by_part"
+            )
+        pairs = []
+        for ptype, target in table.items():
+            if not isinstance(target, str):
+                raise config_error(f"got {show_value(target)} (expected a node name)", sub=f"by_part.{ptype}")
+            try:
+                _name(target)
+            except PydanticCustomError as exc:
+                raise config_error(str(exc), sub=f"by_part.{ptype}") from None
+            pairs.append((str(ptype), target))
+        return RouteSpec("by_part", tuple(dict.fromkeys(t for _, t in pairs)), by_part=tuple(pairs))
+    names, probs = [], []
+    for target, p in value.items():
+        try:
+            _name(target)
+        except PydanticCustomError:
+            raise config_error(f"{target!r} is not a valid node name", sub=str(target)) from None
+        if isinstance(p, bool) or not isinstance(p, int | float) or not (0.0 <= float(p) <= 1.0):
+            raise config_error(f"got {show_value(p)} (expected a probability between 0 and 1)", sub=str(target))
+        names.append(target)
+        probs.append(float(p))
+    total = math.fsum(probs)
+    if abs(total - 1.0) > 1e-9:
+        raise config_error(f"routing probabilities sum to {total:g} (expected 1)")
+    return RouteSpec("probability", tuple(names), tuple(probs))
+
+
+#: A route: ``"node"``, ``{ a = 0.3, b = 0.7 }`` or ``{ by_part = { widget = "a", "*" = "b" } }``.
+Route = Annotated[
+    RouteSpec,
+    PlainValidator(_route),
+    WithJsonSchema({"type": ["string", "object"]}),
+]

@@ -1,0 +1,98 @@
+"""Manual stations: work that needs an operator from a shared pool.
+
+An operator pool (``[operators.<name>]``) has ``size`` people and, optionally, a
+shift ``calendar``; a manual station names its pool. Each operation takes an
+operator for its whole process time (the server is starved while it waits for
+one) and releases them before the part is handed on. Stations of a pool with a
+calendar are off shift when the pool is (unless they have their own calendar).
+Useful to compare robots with manual labour under the same arrivals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator
+from typing import Any, Literal
+
+import simpy
+from pydantic import Field
+
+from ..sim.simulation import Simulation
+from ..sim.states import State
+from .config import Config, Dist, Name, PositiveCount
+from .failures import start_calendar
+from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
+from .queues import Queue
+from .server import Server
+
+__all__ = ["Manual", "ManualConfig", "OperatorPoolConfig"]
+
+
+class OperatorPoolConfig(Config):
+    """A pool of operators (``[operators.<name>]``)."""
+
+    doc_title = "operator pool"
+
+    size: PositiveCount = Field(description="Number of operators.")
+    calendar: Name | None = Field(None, description="Shift calendar of the pool (`[calendars.<name>]`).")
+
+
+class ManualConfig(EquipmentConfig):
+    """A manual station (`kind = "manual"`)."""
+
+    doc_title = "manual"
+
+    kind: Literal["manual"] = "manual"
+    process: Dist = Field(description="Process time per part, seconds (distribution).")
+    operators: Name = Field(description="Operator pool (`[operators.<name>]`).")
+
+    def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
+        return [*super().references(), (("operators",), "operators", self.operators)]
+
+
+@register_node_kind
+class Manual(EquipmentNode):
+    """See the module docstring."""
+
+    kind = "manual"
+    config_type = ManualConfig
+    config: ManualConfig
+
+    def __init__(self, sim: Simulation, config: ManualConfig, ctx: BuildContext) -> None:
+        super().__init__(sim, config, ctx)
+        cap = math.inf if config.buffer is None else config.buffer
+        self.queue = Queue(sim, self.path, cap)
+        self.inlet = self.queue
+        self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
+        pools: dict[str, simpy.Resource] = ctx.extras["operators"]
+        self.pool = pools[config.operators]
+
+    def start(self) -> None:
+        super().start()
+        pool_cfg: OperatorPoolConfig = self.ctx.extras["operator_configs"][self.config.operators]
+        if self.config.calendar is None and pool_cfg.calendar is not None:
+            start_calendar(self.servers, self.ctx.calendars[pool_cfg.calendar], pool_cfg.calendar)
+
+    def serve(self, server: Server) -> Generator[simpy.Event, Any, None]:
+        log = self.sim.recorder.log
+        pool = self.pool
+        while True:
+            part = yield from server.acquire(self.queue)
+            server.part = part
+            held: list[simpy.Event] = []
+
+            def request() -> simpy.Event:
+                req = pool.request()
+                held[:] = [req]
+                return req
+
+            yield from server.wait_for(request, lambda ev: ev.cancel(), State.STARVED)
+            log("start", server.path, part.id, "")
+            ok = yield from server.work(part, self._process())
+            pool.release(held[0])
+            if ok:
+                self.apply_quality(part)
+                assert self.router is not None
+                yield from server.deliver(part, self.router(part))
+                self.n_out += 1
+            server.part = None

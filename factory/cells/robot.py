@@ -1,0 +1,188 @@
+"""Robot stations: pick-and-place with a per-part cycle time and gripper faults.
+
+A robot works through its ``picks`` (the assembly sequence) in order: for each
+it takes a part of the given type from the named node (a magazine, a bowl
+feeder's track, a pick-from buffer) or from its own input, and spends one
+``cycle`` placing it (starved while the part is not there). The first part
+picked is the base that carries the assembly; the others are consumed into it
+once placed. After the picks an optional ``process`` time follows (fastening,
+pressing). Without ``picks`` the robot takes any part from its input and
+places it (a feeding or transfer robot).
+
+Gripper faults: with probability ``gripper.misgrip`` a pick fails and costs
+another cycle; with probability ``gripper.drop`` the part is dropped (scrapped)
+and another one of its type is picked. Breakdowns of the arm or gripper are
+failure modes like any other station's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator, Mapping
+from typing import Any, Literal
+
+import simpy
+from pydantic import Field
+
+from ..sim.part import Part
+from ..sim.simulation import Simulation
+from .assembly import consume_into
+from .config import Config, Dist, Name, PositiveCount, Probability
+from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
+from .queues import ModelError, Queue, TypedQueue
+from .server import Server
+
+__all__ = ["GripperConfig", "PickConfig", "Robot", "RobotConfig"]
+
+
+class PickConfig(Config):
+    """One step of a robot's assembly sequence: ``{ part = "screw", qty = 4, from = "bowl" }``."""
+
+    doc_title = "pick"
+
+    part: Name = Field(description="Part type to pick.")
+    qty: PositiveCount = Field(1, description="How many, one cycle each.")
+    from_: Name | None = Field(
+        None, alias="from", description="Node to pick from (magazine, feeder, buffer); default: own input."
+    )
+
+
+class GripperConfig(Config):
+    """Gripper faults of a robot (``gripper = { misgrip = 0.01, drop = 0.001 }``)."""
+
+    doc_title = "gripper"
+
+    misgrip: Probability = Field(0.0, description="Probability that a pick fails and is retried (one more cycle).")
+    drop: Probability = Field(0.0, description="Probability that a picked part is dropped and scrapped.")
+
+
+class RobotConfig(EquipmentConfig):
+    """A pick-and-place robot (`kind = "robot"`)."""
+
+    doc_title = "robot"
+
+    kind: Literal["robot"] = "robot"
+    cycle: Dist = Field(description="Time per pick-and-place, seconds (distribution).")
+    picks: list[PickConfig] = Field(default_factory=list, description="Assembly sequence (see *pick*).")
+    process: Dist | None = Field(None, description="Extra work per unit after the picks, seconds.")
+    output: Name | None = Field(None, description="Type of the finished unit (default: the base part's type).")
+    gripper: GripperConfig = Field(default_factory=GripperConfig, description="Gripper faults (see *gripper*).")
+
+    def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
+        refs = super().references()
+        refs += [(("picks", i, "from"), "pick", p.from_) for i, p in enumerate(self.picks) if p.from_ is not None]
+        return refs
+
+    def takes_parts(self) -> bool:
+        return not self.picks or any(p.from_ is None for p in self.picks)
+
+    def accepted_types(self) -> set[str] | None:
+        return {p.part for p in self.picks if p.from_ is None} if self.picks else None
+
+    def output_types(self, arriving: set[str]) -> set[str]:
+        if self.output is not None:
+            return {self.output}
+        return {self.picks[0].part} if self.picks else set(arriving)
+
+
+@register_node_kind
+class Robot(EquipmentNode):
+    """See the module docstring."""
+
+    kind = "robot"
+    config_type = RobotConfig
+    config: RobotConfig
+
+    def __init__(self, sim: Simulation, config: RobotConfig, ctx: BuildContext) -> None:
+        super().__init__(sim, config, ctx)
+        cap = math.inf if config.buffer is None else config.buffer
+        own = [p.part for p in config.picks if p.from_ is None]
+        self.own: Queue | TypedQueue
+        if config.picks:
+            self.own = TypedQueue(sim, self.path, dict.fromkeys(own), cap)
+        else:
+            self.own = Queue(sim, self.path, cap)
+        self.inlet = self.own if (own or not config.picks) else None
+        self._cycle = config.cycle.sampler(sim.stream(f"{self.path}/cycle"))
+        self._process = config.process.sampler(sim.stream(f"{self.path}/process")) if config.process else None
+        self._gripper = sim.stream(f"{self.path}/gripper")
+        self._steps: list[tuple[Queue, str | None]] = []
+        self.n_dropped = 0
+        self.n_misgrips = 0
+
+    def connect(self, nodes: Mapping[str, Node]) -> None:
+        super().connect(nodes)
+        steps: list[tuple[Queue, str | None]] = []
+        for pick in self.config.picks:
+            if pick.from_ is None:
+                assert isinstance(self.own, TypedQueue)
+                q: Queue = self.own.lane(pick.part)
+            else:
+                src = nodes[pick.from_]
+                store = getattr(src, "pick_queue", None)
+                if not isinstance(store, Queue):
+                    raise ModelError(f"{self.path}: cannot pick from {src.path} (not a buffer, magazine or feeder)")
+                q = store
+            steps.extend([(q, pick.part)] * pick.qty)
+        if not steps:
+            assert isinstance(self.own, Queue)
+            steps = [(self.own, None)]
+        self._steps = steps
+
+    def _grip(self) -> str:
+        g = self.config.gripper
+        if g.misgrip == 0 and g.drop == 0:
+            return "ok"
+        u = self._gripper.random()
+        if u < g.misgrip:
+            return "misgrip"
+        if u < g.misgrip + g.drop:
+            return "drop"
+        return "ok"
+
+    def serve(self, server: Server) -> Generator[simpy.Event, Any, None]:
+        log = self.sim.recorder.log
+        cycle = self._cycle
+        output = self.config.output
+        while True:
+            base: Part | None = None
+            i = 0
+            while i < len(self._steps):
+                queue, ptype = self._steps[i]
+                part = yield from server.acquire(queue, ptype)
+                if base is None:
+                    server.part = part
+                    log("start", server.path, part.id, "")
+                while True:
+                    outcome = self._grip()
+                    ok = yield from server.work(part, cycle())
+                    if not ok or outcome != "misgrip":
+                        break
+                    self.n_misgrips += 1
+                if ok and outcome == "drop":
+                    self.n_dropped += 1
+                    self.scrap(part, "dropped")
+                    ok = False
+                if not ok:
+                    if base is None:  # the base is gone: start the unit over
+                        server.part = None
+                        i = 0
+                    continue  # pick another part of this type
+                if base is None:
+                    base = part
+                else:
+                    consume_into(self, base, part)
+                i += 1
+            assert base is not None
+            if self._process is not None:
+                ok = yield from server.work(base, self._process())
+                if not ok:
+                    server.part = None
+                    continue
+            if output is not None:
+                base.type = output
+            self.apply_quality(base)
+            assert self.router is not None
+            yield from server.deliver(base, self.router(base))
+            self.n_out += 1
+            server.part = None

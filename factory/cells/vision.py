@@ -1,0 +1,111 @@
+"""Vision stations: inspection with recognition, miss and false-alarm probabilities.
+
+Each part is inspected for ``process`` seconds. It is *recognised* with
+probability ``recognition``; an unrecognised part is rejected. A recognised
+defective part is detected (rejected) with probability ``1 - miss`` and escapes
+otherwise; a good part is rejected by a false alarm with probability
+``false_reject``. Rejected parts go to ``reject_to`` (rework, a manual station)
+or, without it, are scrapped. Counts by outcome are in the station's row.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator, Mapping
+from typing import Any, Literal
+
+import simpy
+from pydantic import Field
+
+from ..sim.simulation import Simulation
+from .config import Dist, Name, Probability, RouteSpec
+from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
+from .queues import Queue
+from .server import Server
+
+__all__ = ["Vision", "VisionConfig"]
+
+
+class VisionConfig(EquipmentConfig):
+    """A machine-vision station (`kind = "vision"`)."""
+
+    doc_title = "vision"
+
+    kind: Literal["vision"] = "vision"
+    process: Dist = Field(description="Inspection time per part, seconds (distribution).")
+    recognition: Probability = Field(1.0, description="Probability that a part is recognised.")
+    miss: Probability = Field(0.0, description="Probability that a defective part is not detected.")
+    false_reject: Probability = Field(0.0, description="Probability that a good part is rejected.")
+    reject_to: Name | None = Field(None, description="Where rejected parts go; omitted = scrapped.")
+
+    def route_specs(self) -> dict[str, RouteSpec]:
+        out = super().route_specs()
+        if self.reject_to is not None:
+            out["reject_to"] = RouteSpec("fixed", (self.reject_to,))
+        return out
+
+
+@register_node_kind
+class Vision(EquipmentNode):
+    """See the module docstring."""
+
+    kind = "vision"
+    config_type = VisionConfig
+    config: VisionConfig
+
+    def __init__(self, sim: Simulation, config: VisionConfig, ctx: BuildContext) -> None:
+        super().__init__(sim, config, ctx)
+        cap = math.inf if config.buffer is None else config.buffer
+        self.queue = Queue(sim, self.path, cap)
+        self.inlet = self.queue
+        self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
+        self._rng = sim.stream(f"{self.path}/inspection")
+        self._reject: Node | None = None
+        self.outcomes = {"passed": 0, "unrecognised": 0, "detected": 0, "escaped": 0, "false_reject": 0}
+
+    def connect(self, nodes: Mapping[str, Node]) -> None:
+        super().connect(nodes)
+        if self.config.reject_to is not None:
+            self._reject = nodes[self.config.reject_to]
+
+    def _judge(self, defective: bool) -> str:
+        cfg = self.config
+        u = self._rng.random()
+        if u >= cfg.recognition:
+            return "unrecognised"
+        v = self._rng.random()
+        if defective:
+            return "escaped" if v < cfg.miss else "detected"
+        return "false_reject" if v < cfg.false_reject else "passed"
+
+    def serve(self, server: Server) -> Generator[simpy.Event, Any, None]:
+        log = self.sim.recorder.log
+        while True:
+            part = yield from server.acquire(self.queue)
+            server.part = part
+            log("start", server.path, part.id, "")
+            ok = yield from server.work(part, self._process())
+            if ok:
+                outcome = self._judge(part.defective)
+                self.outcomes[outcome] += 1
+                log("inspect", server.path, part.id, outcome)
+                if outcome in ("passed", "escaped"):
+                    assert self.router is not None
+                    yield from server.deliver(part, self.router(part))
+                    self.n_out += 1
+                elif self._reject is not None:
+                    yield from server.deliver(part, self._reject)
+                    self.n_out += 1
+                else:
+                    self.scrap(part, f"rejected:{outcome}")
+            server.part = None
+
+    def raw_stats(self) -> dict[str, Any]:
+        row = super().raw_stats()
+        for k, v in self.outcomes.items():
+            row[f"inspect_{k}"] = v
+        return row
+
+    def reset(self, now: float) -> None:
+        super().reset(now)
+        self.outcomes = dict.fromkeys(self.outcomes, 0)

@@ -1,0 +1,261 @@
+"""The ``factory`` command.
+
+::
+
+    factory run SCENARIO [--seed N] [--until T] [--warmup T] [--out DIR] [--json]
+                         [--set key.path=value ...] [--events none|summary|full]
+                         [--bus local] [--progress auto|always|never]
+    factory validate SCENARIO [--set key.path=value ...]
+
+Exit codes: 0 success, 2 invalid input (one line ``error: FILE:LINE: field: message``),
+1 unexpected failure, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any, NoReturn, TextIO
+
+from ._version import __version__
+from .api import RunResult, run
+from .cells.queues import ModelError
+from .scenario.errors import ScenarioError
+from .scenario.loader import load
+from .sim.timeparse import DurationError, format_duration, parse_duration
+
+__all__ = ["main"]
+
+log = logging.getLogger("factory")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
+        raise SystemExit(2)
+
+
+class _BadArgument(Exception):
+    pass
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="factory", description="Discrete-event simulation of automated factories.")
+    p.add_argument("--version", action="version", version=f"factory {__version__}")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    r = sub.add_parser("run", help="run a scenario and report its results")
+    r.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
+    r.add_argument("--seed", type=int, default=None, help="root seed (default: the scenario's)")
+    r.add_argument("--until", default=None, metavar="T", help="horizon: 90s, 5m, 2h, 1d or seconds")
+    r.add_argument("--warmup", default=None, metavar="T", help="end of the warm-up (statistics reset)")
+    r.add_argument("--out", default=None, metavar="DIR", help="write results into DIR")
+    r.add_argument("--json", action="store_true", help="print the summary as JSON")
+    r.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="override a scenario value, e.g. stations.m1.servers=2 (repeatable)",
+    )
+    r.add_argument("--events", choices=("none", "summary", "full"), default=None, help="events kept in the results")
+    r.add_argument("--bus", choices=("local",), default="local", help="message bus of the controllers")
+    r.add_argument(
+        "--progress", choices=("auto", "always", "never"), default="auto",
+        help="progress bar on stderr (auto: on a terminal, for runs over 2 s)",
+    )
+
+    v = sub.add_parser("validate", help="check a scenario file and exit")
+    v.add_argument("scenario", metavar="SCENARIO")
+    v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``factory`` command; returns the exit code."""
+    args = _parser().parse_args(argv)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    try:
+        if args.command == "run":
+            return _run(args)
+        if args.command == "validate":
+            return _validate(args)
+    except (ScenarioError, _BadArgument) as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    except ModelError as exc:
+        sys.stderr.write(f"error: {args.scenario}: the model cannot go on: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("\ninterrupted: nothing was written\n")
+        return 130
+    except Exception as exc:  # pragma: no cover - reported, not expected
+        log.debug("unexpected failure", exc_info=True)
+        sys.stderr.write(f"error: unexpected {type(exc).__name__}: {exc} (run with -vv for details)\n")
+        return 1
+    return 2  # pragma: no cover
+
+
+def _duration_arg(flag: str, value: str | None) -> float | None:
+    if value is None:
+        return None
+    try:
+        s = parse_duration(value)
+    except DurationError as exc:
+        raise _BadArgument(f"{flag}: {exc}") from None
+    if s < 0:
+        raise _BadArgument(f"{flag}: got {value!r} (expected a duration >= 0)")
+    return s
+
+
+def _validate(args: argparse.Namespace) -> int:
+    scn = load(args.scenario, args.overrides)
+    kinds: dict[str, int] = {}
+    for _, _, cfg in scn.nodes():
+        k = cfg.kind  # type: ignore[attr-defined]
+        kinds[k] = kinds.get(k, 0) + 1
+    parts = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items()))
+    print(f"ok: {args.scenario}: {scn.name} ({parts}; until {format_duration(scn.meta.until)})")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    until = _duration_arg("--until", args.until)
+    warmup = _duration_arg("--warmup", args.warmup)
+    if until is not None and until <= 0:
+        raise _BadArgument(f"--until: got {args.until!r} (expected a duration > 0)")
+    if args.seed is not None and args.seed < 0:
+        raise _BadArgument(f"--seed: got {args.seed} (expected a whole number >= 0)")
+    scn = load(args.scenario, args.overrides)
+    horizon = until if until is not None else scn.meta.until
+    start = warmup if warmup is not None else scn.meta.warmup
+    if not start < horizon:
+        raise _BadArgument(
+            f"--warmup: {format_duration(start)} is not before until {format_duration(horizon)} (expected warmup < until)"
+        )
+    bar = _Progress(sys.stderr, args.progress)
+    try:
+        res = run(
+            scn,
+            seed=args.seed,
+            until=until,
+            warmup=warmup,
+            bus=args.bus,
+            events=args.events,
+            progress=bar.update if bar.enabled else None,
+        )
+    finally:
+        bar.close()
+    if args.out is not None:
+        res.save(args.out)
+    if args.json:
+        doc = res.summary()
+        doc["stations"] = json.loads(res.stations.reset_index().to_json(orient="records"))
+        print(json.dumps(doc, indent=2))
+    else:
+        print(_table(res))
+        if args.out is not None:
+            print(f"\nresults written to {args.out}")
+    return 0
+
+
+class _Progress:
+    """A one-line progress bar with rate and ETA, shown after 2 s of wall time."""
+
+    def __init__(self, stream: TextIO, mode: str) -> None:
+        self.stream = stream
+        isatty = getattr(stream, "isatty", lambda: False)()
+        self.enabled = mode == "always" or (mode == "auto" and isatty and os.environ.get("TERM") != "dumb")
+        self.delay = 0.0 if mode == "always" else 2.0
+        self.t0 = time.perf_counter()
+        self.shown = False
+        self.last = -math.inf
+
+    def update(self, now: float, until: float) -> None:
+        wall = time.perf_counter()
+        elapsed = wall - self.t0
+        if now < until and (elapsed < self.delay or wall - self.last < 0.25):
+            return
+        self.last = wall
+        frac = min(1.0, now / until) if until > 0 else 1.0
+        width = 30
+        filled = int(round(frac * width))
+        rate = now / elapsed if elapsed > 0 else math.inf
+        eta = (until - now) / rate if rate > 0 and math.isfinite(rate) else 0.0
+        line = (
+            f"\r[{'#' * filled}{'-' * (width - filled)}] {frac * 100:5.1f}%  "
+            f"{format_duration(now)}/{format_duration(until)} simulated  "
+            f"{rate / 3600:.3g} sim-h/s  {elapsed:.1f} s elapsed  ETA {eta:.1f} s"
+        )
+        self.stream.write(line)
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _fmt(v: Any, spec: str = ".3g") -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, int):
+        return str(v)
+    return format(v, spec)
+
+
+def _table(res: RunResult) -> str:
+    k = res.kpis
+    lines = [
+        f"scenario {res.scenario}  seed {res.seed}  until {format_duration(res.until_s)}"
+        f"  warm-up {format_duration(res.warmup_s)}",
+        f"digest {res.digest()}",
+        f"{res.events_processed} kernel events in {res.wall_s:.2f} s wall",
+        "",
+        f"  throughput      {_fmt(k['throughput_per_hour'], '.4g')} parts/h",
+        f"  parts in / out  {k['parts_in']} / {k['parts_out']}"
+        f"  (scrapped {k['parts_scrapped']}, consumed {k['parts_consumed']}, lost {k['parts_lost']})",
+        f"  WIP             mean {_fmt(k['wip_mean'], '.4g')}  (start {k['wip_start']}, end {k['wip_end']})",
+        f"  lead time       mean {_fmt(k['lead_time_mean_s'], '.4g')} s  p95 {_fmt(k['lead_time_p95_s'], '.4g')} s",
+        "",
+    ]
+    cols = [
+        ("station", 14, None),
+        ("kind", 11, None),
+        ("servers", 7, None),
+        ("util", 6, "utilization"),
+        ("starved", 7, "starved_share"),
+        ("blocked", 7, "blocked_share"),
+        ("down", 6, "down_share"),
+        ("wait_s", 9, "mean_wait_s"),
+        ("queue", 7, "mean_queue_len"),
+        ("out", 8, "parts_out"),
+    ]
+    header = " ".join(name.rjust(w) if i > 1 else name.ljust(w) for i, (name, w, _) in enumerate(cols))
+    lines.append(header)
+    lines.append("-" * len(header))
+    for name, row in res.stations.iterrows():
+        cells = [str(name)[:14].ljust(14), str(row["kind"])[:11].ljust(11), _fmt(int(row["servers"])).rjust(7)]
+        for label, w, col in cols[3:]:
+            v = row[col]
+            if label in ("util", "starved", "blocked", "down"):
+                cells.append(("-" if v != v else f"{v * 100:.1f}%").rjust(w))
+            elif label == "out":
+                cells.append(str(int(v)).rjust(w))
+            else:
+                cells.append(_fmt(v, ".4g").rjust(w))
+        lines.append(" ".join(cells))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

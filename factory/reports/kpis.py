@@ -1,0 +1,153 @@
+"""Key performance indicators, computed from result tables (never from live objects).
+
+* :func:`line_kpis` takes the parts table (one row per part: when it entered,
+  when and how it left) and the recorder's time-weighted WIP, and returns
+  throughput, counts, WIP and lead times over the observation window
+  ``[warmup_s, until_s)``.
+* :func:`station_table` turns the raw per-station accumulations (seconds in
+  each state, queue integrals, wait sums) into shares and means.
+
+Lead time comes from per-part timestamps; WIP from the time-weighted count.
+Neither is derived from the other, so Little's law is a real check.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["STATION_COLUMNS", "line_kpis", "station_table", "wip_integral_from_parts"]
+
+_STATES = (
+    "productive",
+    "setup",
+    "starved",
+    "blocked",
+    "down-waiting-repair",
+    "down-in-repair",
+    "scheduled-down",
+    "off-shift",
+)
+
+#: Columns of the stations table, in order (extra per-kind columns follow).
+STATION_COLUMNS = (
+    "kind",
+    "servers",
+    "utilization",
+    "setup_share",
+    "starved_share",
+    "blocked_share",
+    "down_share",
+    "down_waiting_share",
+    "down_repair_share",
+    "scheduled_down_share",
+    "off_shift_share",
+    "mean_wait_s",
+    "mean_queue_len",
+    "parts_in",
+    "parts_out",
+    "parts_scrapped",
+)
+
+
+def line_kpis(
+    parts: pd.DataFrame,
+    *,
+    warmup_s: float,
+    until_s: float,
+    wip_mean: float,
+    wip_start: int,
+    wip_end: int,
+) -> dict[str, Any]:
+    """Line KPIs over ``[warmup_s, until_s)``.
+
+    Args:
+        parts: the parts table (columns ``entered_s``, ``left_s``, ``fate``).
+        warmup_s, until_s: the observation window, seconds.
+        wip_mean: time-weighted mean number of parts in the system over the window.
+        wip_start, wip_end: parts in the system at the start and end of the window.
+    """
+    span = until_s - warmup_s
+    entered = parts["entered_s"].to_numpy(dtype=float)
+    left = parts["left_s"].to_numpy(dtype=float)
+    fate = parts["fate"].to_numpy()
+    in_window = left >= warmup_s
+    out = (fate == "out") & in_window
+    lead = left[out] - entered[out]
+    n_out = int(out.sum())
+    kpis: dict[str, Any] = {
+        "throughput_per_hour": n_out * 3600.0 / span if span > 0 else math.nan,
+        "parts_in": int(((entered >= warmup_s) & ~np.isnan(entered)).sum()),
+        "parts_out": n_out,
+        "parts_scrapped": int(((fate == "scrap") & in_window).sum()),
+        "parts_consumed": int(((fate == "consume") & in_window).sum()),
+        "parts_lost": int(((fate == "lost") & in_window).sum()),
+        "wip_mean": float(wip_mean),
+        "wip_start": int(wip_start),
+        "wip_end": int(wip_end),
+        "lead_time_mean_s": float(lead.mean()) if n_out else math.nan,
+        "lead_time_p50_s": float(np.percentile(lead, 50)) if n_out else math.nan,
+        "lead_time_p95_s": float(np.percentile(lead, 95)) if n_out else math.nan,
+        "lead_time_max_s": float(lead.max()) if n_out else math.nan,
+        "observed_s": float(span),
+    }
+    return kpis
+
+
+def wip_integral_from_parts(parts: pd.DataFrame, warmup_s: float, until_s: float) -> float:
+    """Part-seconds spent in the system within the window, from part timestamps.
+
+    Equals the time integral of WIP over ``[warmup_s, until_s]`` exactly (up to
+    rounding): each part contributes the overlap of its stay with the window.
+    """
+    entered = parts["entered_s"].to_numpy(dtype=float)
+    left = parts["left_s"].to_numpy(dtype=float)
+    ok = ~np.isnan(entered)
+    start = np.maximum(entered[ok], warmup_s)
+    end = np.where(np.isnan(left[ok]), until_s, np.minimum(left[ok], until_s))
+    return float(np.clip(end - start, 0.0, None).sum())
+
+
+def station_table(raw: pd.DataFrame, span_s: float) -> pd.DataFrame:
+    """Per-station shares and means from raw accumulations.
+
+    ``raw`` has one row per node with ``station``, ``kind``, ``servers``,
+    ``observed_s`` (server-seconds observed), ``<state>_s`` (server-seconds in
+    each state), ``queue_area`` (part-seconds waiting), ``wait_sum_s``,
+    ``waits``, ``parts_in``, ``parts_out``, ``parts_scrapped``. Shares are of
+    server time, so they are averaged over servers and sum to 1 per station.
+    """
+    df = raw.set_index("station")
+    out = pd.DataFrame(index=df.index)
+    out["kind"] = df["kind"]
+    out["servers"] = df["servers"].astype(int)
+    obs = df["observed_s"].astype(float).replace(0.0, np.nan)
+
+    def share(*states: str) -> pd.Series:
+        total = sum(df[f"{s}_s"].astype(float) for s in states)
+        return total / obs  # type: ignore[no-any-return]
+
+    out["utilization"] = share("productive")
+    out["setup_share"] = share("setup")
+    out["starved_share"] = share("starved")
+    out["blocked_share"] = share("blocked")
+    out["down_share"] = share("down-waiting-repair", "down-in-repair")
+    out["down_waiting_share"] = share("down-waiting-repair")
+    out["down_repair_share"] = share("down-in-repair")
+    out["scheduled_down_share"] = share("scheduled-down")
+    out["off_shift_share"] = share("off-shift")
+    waits = df["waits"].astype(float)
+    out["mean_wait_s"] = (df["wait_sum_s"].astype(float) / waits.replace(0.0, np.nan)).where(waits > 0)
+    out["mean_queue_len"] = df["queue_area"].astype(float) / span_s if span_s > 0 else np.nan
+    for col in ("parts_in", "parts_out", "parts_scrapped"):
+        out[col] = df[col].astype(int)
+    core = {"station", "path", "kind", "servers", "observed_s", "queue_area", "wait_sum_s", "waits"}
+    core |= {f"{s}_s" for s in _STATES} | set(STATION_COLUMNS)
+    for col in df.columns:
+        if col not in core and col not in out.columns:
+            out[col] = df[col]
+    out.index.name = "station"
+    return out

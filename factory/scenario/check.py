@@ -1,0 +1,226 @@
+"""Checks across tables: names, references, the flow graph and part types.
+
+Each check yields :class:`Problem` records located in the *expanded* document
+(section, index, key path); the loader maps them to file lines. Checks run only
+on a document that passed schema validation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import networkx as nx
+
+from ..cells.config import RouteSpec
+from ..cells.node import NodeConfig
+from .schema import Scenario
+
+__all__ = ["Problem", "check"]
+
+Key = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A problem at ``key`` inside node (``section``, ``index``), or at ``key`` of the document."""
+
+    section: str | None
+    index: int | None
+    key: Key
+    message: str
+
+
+def _nodes(scn: Scenario) -> list[tuple[str, int, NodeConfig]]:
+    return scn.nodes()
+
+
+def _route_targets(spec: RouteSpec) -> list[tuple[Key, str]]:
+    if spec.kind == "fixed":
+        return [((), spec.targets[0])]
+    if spec.kind == "probability":
+        return [((t,), t) for t in spec.targets]
+    return [(("by_part", ptype), t) for ptype, t in spec.by_part]
+
+
+def check(scn: Scenario) -> list[Problem]:
+    """Every problem found, in document order within each check."""
+    problems: list[Problem] = []
+    for check_fn in (_check_presence, _check_names, _check_references, _check_routes, _check_flow, _check_types):
+        problems.extend(check_fn(scn))
+        if problems:
+            break  # later checks assume the earlier ones passed
+    return problems
+
+
+def _check_presence(scn: Scenario) -> Iterator[Problem]:
+    if not any(cfg.creates() for _, _, cfg in _nodes(scn)):
+        yield Problem(None, None, ("sources",), "no sources (expected at least one [[sources]] table or a bowl feeder)")
+    if not scn.sinks:
+        yield Problem(None, None, ("sinks",), "no sinks (expected at least one [[sinks]] table)")
+    if scn.meta.warmup >= scn.meta.until:
+        yield Problem(
+            None,
+            None,
+            ("scenario", "warmup"),
+            f"warm-up {scn.meta.warmup:g} s is not before until {scn.meta.until:g} s (expected warmup < until)",
+        )
+
+
+def _check_names(scn: Scenario) -> Iterator[Problem]:
+    seen: dict[str, tuple[str, int]] = {}
+    for section, i, cfg in _nodes(scn):
+        if cfg.name in seen:
+            s0, i0 = seen[cfg.name]
+            yield Problem(section, i, ("name",), f"duplicate name {cfg.name!r} (already used by {s0}[{i0}]; expected unique names)")
+        else:
+            seen[cfg.name] = (section, i)
+
+
+def _check_references(scn: Scenario) -> Iterator[Problem]:
+    tables = {"crew": scn.crews, "calendar": scn.calendars, "operators": scn.operators}
+    headers = {"crew": "[crews.<name>]", "calendar": "[calendars.<name>]", "operators": "[operators.<name>]"}
+    by_name = {cfg.name: cfg for _, _, cfg in _nodes(scn)}
+    for section, i, cfg in _nodes(scn):
+        for key, kind, name in cfg.references():
+            if kind == "pick":
+                target = by_name.get(name)
+                if target is None:
+                    yield Problem(section, i, key, f"unknown node {name!r} (expected a buffer, magazine or bowl feeder)")
+                elif not target.is_pick_store():
+                    yield Problem(
+                        section, i, key,
+                        f"cannot pick from {name!r} (expected a buffer, magazine or bowl feeder without `to`)",
+                    )
+                continue
+            known = tables[kind]
+            if name not in known:
+                listed = ", ".join(sorted(known)) or "none defined"
+                yield Problem(section, i, key, f"unknown {kind} {name!r} (expected one of {headers[kind]}: {listed})")
+    for pool, pcfg in scn.operators.items():
+        if pcfg.calendar is not None and pcfg.calendar not in scn.calendars:
+            listed = ", ".join(sorted(scn.calendars)) or "none defined"
+            yield Problem(None, None, ("operators", pool, "calendar"), f"unknown calendar {pcfg.calendar!r} (expected one of: {listed})")
+
+
+def _check_routes(scn: Scenario) -> Iterator[Problem]:
+    by_name = {cfg.name: cfg for _, _, cfg in _nodes(scn)}
+    for section, i, cfg in _nodes(scn):
+        specs = cfg.route_specs()
+        if cfg.needs_route() and "to" not in specs:
+            yield Problem(section, i, ("to",), "missing (expected where finished parts go: a node name or a routing table)")
+        for key, spec in specs.items():
+            for sub, target in _route_targets(spec):
+                node = by_name.get(target)
+                if node is None:
+                    yield Problem(section, i, (key, *sub), f"unknown node {target!r} (expected a source, station or sink name)")
+                elif not node.takes_parts():
+                    yield Problem(section, i, (key, *sub), f"{target!r} takes no parts (it is a {node.kind}; expected a station or sink)")  # type: ignore[attr-defined]
+                elif target == cfg.name:
+                    yield Problem(section, i, (key, *sub), f"{target!r} routes to itself (expected another node)")
+
+
+def flow_graph(scn: Scenario) -> nx.DiGraph:
+    """The material-flow graph: an edge for every route and every robot pick."""
+    g = nx.DiGraph()
+    for _, _, cfg in _nodes(scn):
+        g.add_node(cfg.name)
+    for _, _, cfg in _nodes(scn):
+        for spec in cfg.route_specs().values():
+            for _, target in _route_targets(spec):
+                g.add_edge(cfg.name, target)
+        for _, kind, name in cfg.references():
+            if kind == "pick":
+                g.add_edge(name, cfg.name)
+    return g
+
+
+def _check_flow(scn: Scenario) -> Iterator[Problem]:
+    g = flow_graph(scn)
+    sinks = {cfg.name for cfg in scn.sinks}
+    creators = [cfg.name for _, _, cfg in _nodes(scn) if cfg.creates()]
+    reached: set[str] = set()
+    for c in creators:
+        reached |= {c} | nx.descendants(g, c)
+    can_exit: set[str] = set(sinks)
+    for s in sinks:
+        can_exit |= nx.ancestors(g, s)
+    dead = [n for n in reached if n not in can_exit]
+    if not dead:
+        return
+    index = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
+    first = min(dead, key=lambda n: (("sources", "stations", "sinks").index(index[n][0]), index[n][1]))
+    section, i, cfg = index[first]
+    sub = g.subgraph(dead)
+    try:
+        cycle = nx.find_cycle(sub, source=first)
+        names = [u for u, _ in cycle] + [cycle[0][0]]
+        msg = f"parts go round {' -> '.join(names)} and never reach a sink (expected an exit from the cycle)"
+    except nx.NetworkXNoCycle:
+        msg = "parts that reach here never reach a sink (expected a `to`, or a robot that picks from it)"
+    key: Key = ("to",) if cfg.route_specs() else ("name",)
+    yield Problem(section, i, key, msg)
+
+
+def _check_types(scn: Scenario) -> Iterator[Problem]:
+    """Propagate part types through the graph; check what each node receives."""
+    nodes = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
+    arriving: dict[str, set[str]] = {n: set() for n in nodes}
+    for name, (_, _, cfg) in nodes.items():
+        arriving[name] |= cfg.creates()
+    changed = True
+    rounds = 0
+    while changed and rounds < 10 * len(nodes) + 10:
+        changed = False
+        rounds += 1
+        for name, (_, _, cfg) in nodes.items():
+            out = cfg.output_types(arriving[name])
+            for spec in cfg.route_specs().values():
+                for ptype, target in _deliveries(spec, out):
+                    if target in arriving and ptype not in arriving[target]:
+                        arriving[target].add(ptype)
+                        changed = True
+            for _, kind, store in cfg.references():
+                if kind == "pick" and store in nodes:
+                    pass  # picks take from a store; they add nothing to it
+    for name, (section, i, cfg) in nodes.items():
+        out = cfg.output_types(arriving[name])
+        for key, spec in cfg.route_specs().items():
+            if spec.kind == "by_part":
+                mapped = {p for p, _ in spec.by_part}
+                for ptype in sorted(out):
+                    if ptype not in mapped and "*" not in mapped:
+                        yield Problem(section, i, (key, "by_part"), f"no route for part type {ptype!r} (expected it or \"*\" in by_part)")
+            for ptype, target in _deliveries(spec, out):
+                tcfg = nodes[target][2]
+                accepted = tcfg.accepted_types()
+                if accepted is not None and ptype not in accepted:
+                    yield Problem(
+                        section, i, (key,),
+                        f"sends {ptype!r} parts to {target!r}, which takes only {', '.join(sorted(accepted))} "
+                        "(expected a matching bom or picks)",
+                    )
+    for name, (section, i, cfg) in nodes.items():
+        accepted = cfg.accepted_types()
+        bom = getattr(cfg, "bom", None)
+        if accepted is not None and bom is not None:
+            for ptype in bom:
+                if ptype not in arriving[name]:
+                    yield Problem(section, i, ("bom", ptype), f"no {ptype!r} parts ever reach {name!r} (expected a route that brings them)")
+        for k, pick in enumerate(getattr(cfg, "picks", []) or []):
+            store = pick.from_ or name
+            if pick.part not in arriving.get(store, set()):
+                yield Problem(section, i, ("picks", k, "part"), f"no {pick.part!r} parts ever reach {store!r} (expected a route that brings them)")
+
+
+def _deliveries(spec: RouteSpec, types: set[str]) -> Iterator[tuple[str, str]]:
+    if spec.kind == "by_part":
+        mapping = dict(spec.by_part)
+        for ptype in sorted(types):
+            target = mapping.get(ptype, mapping.get("*"))
+            if target is not None:
+                yield ptype, target
+        return
+    for ptype in sorted(types):
+        for target in spec.targets:
+            yield ptype, target

@@ -1,0 +1,143 @@
+"""The scenario schema, composed from the components' own configurations.
+
+The node sections (``[[sources]]``, ``[[stations]]``, ``[[sinks]]``) accept
+every kind registered in :data:`factory.cells.NODE_KINDS`, chosen by ``kind``
+(default ``source``, ``machine`` and ``sink``). The validated document becomes a
+frozen :class:`Scenario`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_validator
+
+from ..cells.config import Config, Count, PositiveSeconds, Seconds, config_error
+from ..cells.failures import CalendarConfig, CrewConfig
+from ..cells.manual import OperatorPoolConfig
+from ..cells.node import NodeConfig, kinds_in
+from .expand import Origin
+from .locate import Path
+
+__all__ = [
+    "DEFAULT_KINDS",
+    "ResultsConfig",
+    "Scenario",
+    "ScenarioMeta",
+    "scenario_model",
+]
+
+#: Kind of a node table that does not say ``kind``.
+DEFAULT_KINDS = {"sources": "source", "stations": "machine", "sinks": "sink"}
+
+
+class ScenarioMeta(Config):
+    """The `[scenario]` table."""
+
+    doc_title = "scenario"
+
+    name: str = Field(description="Name of the scenario (in results and reports).")
+    description: str = Field("", description="Free text.")
+    until: PositiveSeconds = Field(description="Default horizon, seconds (`--until` overrides).")
+    warmup: Seconds = Field(0.0, description="Statistics are reset at this time, seconds.")
+    seed: Count = Field(0, description="Default root seed (`--seed` overrides).")
+
+    @field_validator("name")
+    @classmethod
+    def _nonempty(cls, v: str) -> str:
+        if not v.strip():
+            raise config_error("empty name (expected a non-empty string)")
+        return v
+
+
+class ResultsConfig(Config):
+    """The `[results]` table: what a run records."""
+
+    doc_title = "results"
+
+    interval: PositiveSeconds | None = Field(
+        None, description="Length of a time-series interval, seconds (default: 1h, or until/24 if shorter)."
+    )
+    events: Literal["none", "summary", "full"] = Field(
+        "summary", description="Events kept in the results (`--events` overrides); the digest always covers all."
+    )
+
+
+def _kind_of(default: str) -> Any:
+    def pick(value: Any) -> Any:
+        if isinstance(value, dict):
+            kind = value.get("kind", default)
+            return kind if isinstance(kind, str) else repr(kind)
+        return getattr(value, "kind", default)
+
+    return pick
+
+
+def _section_type(section: str) -> Any:
+    kinds = kinds_in(section)
+    members = tuple(Annotated[cls.config_type, Tag(kind)] for kind, cls in sorted(kinds.items()))
+    return Annotated[Union[members], Discriminator(_kind_of(DEFAULT_KINDS[section]))]  # noqa: UP007
+
+
+@lru_cache(maxsize=1)
+def scenario_model() -> type[BaseModel]:
+    """The pydantic model of a whole (expanded) scenario document."""
+    return create_model(  # type: ignore[no-any-return, call-overload]
+        "ScenarioDocument",
+        __base__=Config,
+        scenario=(ScenarioMeta, ...),
+        results=(ResultsConfig, Field(default_factory=ResultsConfig)),
+        sources=(list[_section_type("sources")], Field(default_factory=list)),
+        stations=(list[_section_type("stations")], Field(default_factory=list)),
+        sinks=(list[_section_type("sinks")], Field(default_factory=list)),
+        crews=(dict[str, CrewConfig], Field(default_factory=dict)),
+        calendars=(dict[str, CalendarConfig], Field(default_factory=dict)),
+        operators=(dict[str, OperatorPoolConfig], Field(default_factory=dict)),
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: its tables, and where it came from.
+
+    Attributes:
+        meta: the `[scenario]` table.
+        results: the `[results]` table.
+        sources, stations, sinks: node configurations, in file order (repeats expanded).
+        crews, calendars, operators: shared resources by name.
+        path: the file it was loaded from (``"<memory>"`` if none).
+        sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
+        document: the expanded, validated document (plain data).
+    """
+
+    meta: ScenarioMeta
+    results: ResultsConfig
+    sources: tuple[NodeConfig, ...]
+    stations: tuple[NodeConfig, ...]
+    sinks: tuple[NodeConfig, ...]
+    crews: dict[str, CrewConfig]
+    calendars: dict[str, CalendarConfig]
+    operators: dict[str, OperatorPoolConfig]
+    path: str = "<memory>"
+    sha256: str = ""
+    document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    origins: dict[tuple[str, int], Origin] = field(default_factory=dict, repr=False, compare=False)
+    positions: dict[Path, int] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def name(self) -> str:
+        return self.meta.name
+
+    def nodes(self) -> list[tuple[str, int, NodeConfig]]:
+        """Every node configuration as (section, index, config), in build order."""
+        out: list[tuple[str, int, NodeConfig]] = []
+        for section in ("sources", "stations", "sinks"):
+            for i, cfg in enumerate(getattr(self, section)):
+                out.append((section, i, cfg))
+        return out
+
+    def replace_meta(self, **changes: Any) -> Scenario:
+        """A copy with some `[scenario]` fields changed (already validated values)."""
+        return replace(self, meta=self.meta.model_copy(update=changes))

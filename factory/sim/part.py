@@ -1,0 +1,39 @@
+"""The part: the entity that flows through a factory model."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["Part"]
+
+
+class Part:
+    """One physical part (or an assembly carrying its components).
+
+    Attributes:
+        id: unique within a simulation, in order of creation.
+        type: the part type (``"widget"``); an assembly step may change it.
+        origin: path of the node that created it (``cells/in``).
+        created: creation time in seconds.
+        entered: time it entered the system (left its source), or ``None``.
+        defective: whether an operation made it defective (quality model).
+        components: parts consumed into this one by assembly, if any.
+        queued_at: time it entered the queue it is waiting in (statistics).
+        attrs: free-form attributes (order number, variant, ...).
+    """
+
+    __slots__ = ("attrs", "components", "created", "defective", "entered", "id", "origin", "queued_at", "type")
+
+    def __init__(self, pid: int, ptype: str, origin: str, created: float) -> None:
+        self.id = pid
+        self.type = ptype
+        self.origin = origin
+        self.created = created
+        self.entered: float | None = None
+        self.defective = False
+        self.components: list[Part] | None = None
+        self.queued_at = created
+        self.attrs: dict[str, Any] | None = None
+
+    def __repr__(self) -> str:
+        return f"Part({self.id}, {self.type!r})"

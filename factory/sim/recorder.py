@@ -1,0 +1,262 @@
+"""The recorder: canonical event log, digest, part fates, WIP and interval series.
+
+Model code emits typed records; it never prints. The recorder
+
+* writes every event to the **canonical log** and hashes it (sha256) as it goes,
+  so the digest covers the whole run from t = 0 whatever is kept in memory;
+* keeps the events asked for (``none``, ``summary`` or ``full``) for tables;
+* books every part that enters the system and how it leaves it (out, scrap,
+  consume), so counts balance exactly and lead times come from timestamps;
+* keeps the time-weighted WIP (independent of the part timestamps);
+* holds the registry of statistics that are reset at the end of the warm-up.
+
+Canonical log line (UTF-8, one per event, in the order the events happen)::
+
+    repr(time_s) TAB kind TAB entity TAB part_id TAB info LF
+
+``repr`` of a float is exact (it round-trips), so the digest proves bit-identical
+timing. ``part_id`` is ``-1`` for events without a part.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from .part import Part
+from .states import STATE_NAMES, TimeWeighted
+
+__all__ = [
+    "EVENT_LEVELS",
+    "FULL_ONLY_KINDS",
+    "PartRows",
+    "Recorder",
+    "Resettable",
+]
+
+#: Accepted values of the ``events`` option, least to most kept.
+EVENT_LEVELS = ("none", "summary", "full")
+
+#: Event kinds kept only at level ``full`` (everything else is kept at ``summary``).
+FULL_ONLY_KINDS = frozenset({"arrive", "start"})
+
+_FLUSH = 1 << 15
+
+
+class Resettable(Protocol):
+    """Statistics that start over at the end of the warm-up."""
+
+    def reset(self, now: float) -> None: ...
+
+    def close(self, now: float) -> None: ...
+
+
+@dataclass
+class PartRows:
+    """Columns of the parts table (one row per part that entered or was lost)."""
+
+    id: list[int] = field(default_factory=list)
+    type: list[str] = field(default_factory=list)
+    origin: list[str] = field(default_factory=list)
+    entered_s: list[float] = field(default_factory=list)
+    left_s: list[float] = field(default_factory=list)
+    fate: list[str] = field(default_factory=list)
+    where: list[str] = field(default_factory=list)
+
+    def add(self, pid: int, ptype: str, origin: str, entered: float, left: float, fate: str, where: str) -> None:
+        self.id.append(pid)
+        self.type.append(ptype)
+        self.origin.append(origin)
+        self.entered_s.append(entered)
+        self.left_s.append(left)
+        self.fate.append(fate)
+        self.where.append(where)
+
+    def as_dict(self) -> dict[str, list[Any]]:
+        return {
+            "id": self.id,
+            "type": self.type,
+            "origin": self.origin,
+            "entered_s": self.entered_s,
+            "left_s": self.left_s,
+            "fate": self.fate,
+            "where": self.where,
+        }
+
+
+class Recorder:
+    """Records a simulation; see the module docstring.
+
+    Args:
+        clock: returns the current simulated time in seconds.
+        events: which events to keep in memory: ``"none"``, ``"summary"`` or
+            ``"full"``. The digest always covers the full canonical log.
+    """
+
+    def __init__(self, clock: Callable[[], float], events: str = "summary") -> None:
+        if events not in EVENT_LEVELS:
+            raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {events!r}")
+        self._clock = clock
+        self.level = events
+        self._hash = hashlib.sha256()
+        self._buf: list[tuple[float, str, str, int, str]] = []
+        self.kept: list[tuple[float, str, str, int, str]] = []
+        self.n_events = 0
+        self._next_id = 0
+        self.live: dict[int, Part] = {}
+        self.parts = PartRows()
+        self.wip = TimeWeighted(0.0)
+        self.stats: list[Resettable] = []
+        self.warmup_s = 0.0
+        self.wip_at_warmup = 0
+        self.closed_at: float | None = None
+        self.n_in = 0
+        self.n_out = 0
+        self.equipment: list[tuple[str, list[Any]]] = []
+        self.series: dict[str, list[Any]] = {
+            "time_s": [], "interval_s": [], "entity": [], "metric": [], "value": [], "state": []
+        }
+        self._last_sample: tuple[float, float, int, int] = (0.0, 0.0, 0, 0)
+        self._last_acc: dict[str, list[float]] = {}
+
+    # -- the event log -------------------------------------------------------
+    def log(self, kind: str, entity: str, part: int = -1, info: str = "") -> None:
+        """Record one event at the current time (see the module docstring)."""
+        buf = self._buf
+        buf.append((self._clock(), kind, entity, part, info))
+        if len(buf) >= _FLUSH:
+            self._flush()
+
+    def _flush(self) -> None:
+        buf = self._buf
+        if not buf:
+            return
+        self._hash.update("".join([f"{t!r}\t{k}\t{e}\t{p}\t{i}\n" for t, k, e, p, i in buf]).encode())
+        self.n_events += len(buf)
+        if self.level == "full":
+            self.kept.extend(buf)
+        elif self.level == "summary":
+            self.kept.extend([r for r in buf if r[1] not in FULL_ONLY_KINDS])
+        self._buf = []
+
+    def digest(self) -> str:
+        """Hex sha256 of the canonical log written so far."""
+        self._flush()
+        return self._hash.copy().hexdigest()
+
+    def events(self) -> list[tuple[float, str, str, int, str]]:
+        """The kept events as ``(time_s, kind, entity, part, info)`` tuples."""
+        self._flush()
+        return self.kept
+
+    # -- parts ---------------------------------------------------------------
+    def new_part(self, ptype: str, origin: str) -> Part:
+        """A new part, not yet in the system (it enters when a node accepts it)."""
+        pid = self._next_id
+        self._next_id += 1
+        return Part(pid, ptype, origin, self._clock())
+
+    def enter(self, part: Part) -> None:
+        """``part`` enters the system now (it left its source)."""
+        now = self._clock()
+        part.entered = now
+        self.live[part.id] = part
+        self.wip.add(1, now)
+        self.n_in += 1
+        self.log("create", part.origin, part.id, part.type)
+
+    def leave(self, part: Part, fate: str, where: str, info: str = "") -> None:
+        """``part`` leaves the system now: ``fate`` is ``out``, ``scrap`` or ``consume``."""
+        now = self._clock()
+        del self.live[part.id]
+        self.wip.add(-1, now)
+        if fate == "out":
+            self.n_out += 1
+        entered = part.entered if part.entered is not None else now
+        self.parts.add(part.id, part.type, part.origin, entered, now, fate, where)
+        self.log("exit" if fate == "out" else fate, where, part.id, info)
+
+    def lost(self, part: Part, where: str) -> None:
+        """``part`` was never let in (a source with ``on_full = "drop"``)."""
+        now = self._clock()
+        self.parts.add(part.id, part.type, part.origin, float("nan"), now, "lost", where)
+        self.log("lost", where, part.id, part.type)
+
+    # -- statistics ----------------------------------------------------------
+    def register(self, stat: Resettable) -> None:
+        """Reset ``stat`` at the end of the warm-up and close it at the end of the run."""
+        self.stats.append(stat)
+
+    def register_all(self, stats: Iterable[Resettable]) -> None:
+        for s in stats:
+            self.register(s)
+
+    def register_equipment(self, path: str, trackers: list[Any]) -> None:
+        """Sample the state shares of ``trackers`` (one per server) in the interval series."""
+        self.equipment.append((path, trackers))
+
+    def sample(self, now: float) -> None:
+        """Close an interval of the time series at ``now`` (see docs/results.md)."""
+        t0, area0, in0, out0 = self._last_sample
+        dt = now - t0
+        if dt <= 0:
+            return
+        self.wip.close(now)
+        area = self.wip.area
+        d_area = area - area0  # the warm-up is always an interval boundary
+        s = self.series
+        rows: list[tuple[str, str, float, str | None]] = [
+            ("line", "wip", float(self.wip.level), None),
+            ("line", "wip_mean", d_area / dt, None),
+            ("line", "parts_in", float(self.n_in - in0), None),
+            ("line", "parts_out", float(self.n_out - out0), None),
+            ("line", "throughput_per_hour", (self.n_out - out0) * 3600.0 / dt, None),
+        ]
+        for path, trackers in self.equipment:
+            acc = [0.0] * 8
+            for tr in trackers:
+                tr.close(now)
+                for i, a in enumerate(tr.acc):
+                    acc[i] += a
+            last = self._last_acc.get(path, [0.0] * 8)
+            n = len(trackers)
+            for i, name in enumerate(STATE_NAMES):
+                d = acc[i] - last[i]
+                rows.append((path, "share", d / (dt * n), name))
+            self._last_acc[path] = acc
+        for entity, metric, value, state in rows:
+            s["time_s"].append(now)
+            s["interval_s"].append(dt)
+            s["entity"].append(entity)
+            s["metric"].append(metric)
+            s["value"].append(value)
+            s["state"].append(state)
+        self._last_sample = (now, area, self.n_in, self.n_out)
+
+    def reset(self, now: float) -> None:
+        """End of the warm-up: statistics start over at ``now``."""
+        self.sample(now)
+        self.warmup_s = now
+        self.wip_at_warmup = len(self.live)
+        self.wip.reset(now)
+        for s in self.stats:
+            s.reset(now)
+        self._last_sample = (now, 0.0, self.n_in, self.n_out)
+        self._last_acc = {}
+        self.log("warmup", "sim")
+
+    def close(self, now: float) -> None:
+        """End of the run: book open intervals; parts still inside are WIP."""
+        if self.closed_at is not None:
+            raise RuntimeError("the recorder is already closed")
+        self.sample(now)
+        self.closed_at = now
+        self.wip.close(now)
+        for s in self.stats:
+            s.close(now)
+        for part in self.live.values():
+            entered = part.entered if part.entered is not None else now
+            self.parts.add(part.id, part.type, part.origin, entered, float("nan"), "wip", "")
+        self._flush()
