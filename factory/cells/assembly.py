@@ -49,7 +49,11 @@ class AssemblyConfig(EquipmentConfig):
         if base not in self.bom:
             raise config_error(f"{base!r} is not in the bill of materials (expected one of its types)", sub="base")
         if self.bom[base] != 1:
-            raise config_error(f"the base {base!r} has quantity {self.bom[base]} (expected 1)", sub="base")
+            where = "base" if self.base is not None else f"bom.{base}"
+            raise config_error(
+                f"the base part {base!r} has quantity {self.bom[base]} (expected 1: the base carries the assembly)",
+                sub=where,
+            )
         return self
 
     def accepted_types(self) -> set[str] | None:

@@ -17,9 +17,9 @@ import simpy
 from pydantic import Field
 
 from ..sim.simulation import Simulation
-from .config import Count, PositiveCount, Route
+from .config import Count, Name, PositiveCount, Route
 from .node import BuildContext, Node, NodeConfig, register_node_kind
-from .queues import Queue
+from .queues import Queue, TypedQueue
 
 __all__ = ["Buffer", "BufferConfig", "Magazine", "MagazineConfig"]
 
@@ -43,11 +43,16 @@ class MagazineConfig(NodeConfig):
     doc_title = "magazine"
 
     kind: Literal["magazine"] = "magazine"
-    slots: PositiveCount = Field(description="Number of slots, parts.")
+    slots: PositiveCount | dict[Name, PositiveCount] = Field(
+        description="Number of slots, parts; or slots per part type `{ housing = 4, cover = 4 }`."
+    )
     to: Route | None = Field(None, description="Where parts go next; omitted = robots pick from it.")
 
     def is_pick_store(self) -> bool:
         return self.to is None
+
+    def accepted_types(self) -> set[str] | None:
+        return set(self.slots) if isinstance(self.slots, dict) else None
 
 
 class _BufferBase(Node):
@@ -60,23 +65,34 @@ class _BufferBase(Node):
 
     def start(self) -> None:
         if self.router is not None:
-            self.sim.process(self._move())
+            self.sim.process(_move(self, self.queue))
 
-    def _move(self) -> Generator[simpy.Event, Any, None]:
-        queue = self.queue
-        route = self.router
-        assert route is not None
-        src = self.path
-        while True:
-            part = queue.try_get(hold=True)
-            if part is None:
-                part = yield queue.get(hold=True)
-            inlet = route(part).inlet
-            assert inlet is not None
-            if not inlet.try_put(part, src):
-                yield inlet.put(part, src)
-            queue.release(part)
-            self.n_out += 1
+    def raw_stats(self) -> dict[str, Any]:
+        return _picked_stats(self, super().raw_stats())
+
+
+def _picked_stats(node: Node, row: dict[str, Any]) -> dict[str, Any]:
+    # A pick-from store has no mover: its parts leave when robots pick them.
+    if getattr(node, "pick_queue", None) is not None:
+        _, _, row["parts_out"] = node.queue_stats()
+    return row
+
+
+def _move(node: Node, queue: Queue) -> Generator[simpy.Event, Any, None]:
+    """Pass the parts of ``queue`` on in FIFO order; the head counts until it has left."""
+    route = node.router
+    assert route is not None
+    src = node.path
+    while True:
+        part = queue.try_get(hold=True)
+        if part is None:
+            part = yield queue.get(hold=True)
+        inlet = route(part).inlet
+        assert inlet is not None
+        if not inlet.try_put(part, src):
+            yield inlet.put(part, src)
+        queue.release(part)
+        node.n_out += 1
 
 
 @register_node_kind
@@ -91,11 +107,27 @@ class Buffer(_BufferBase):
 
 
 @register_node_kind
-class Magazine(_BufferBase):
-    """See the module docstring."""
+class Magazine(Node):
+    """See the module docstring. With slots per type, each type has its own lane."""
 
     kind = "magazine"
     config_type = MagazineConfig
+    config: MagazineConfig
 
     def __init__(self, sim: Simulation, config: MagazineConfig, ctx: BuildContext) -> None:
-        super().__init__(sim, config, ctx, config.slots)
+        super().__init__(sim, config, ctx)
+        slots = config.slots
+        self.store: Queue | TypedQueue = (
+            TypedQueue(sim, self.path, slots, slots) if isinstance(slots, dict) else Queue(sim, self.path, slots)
+        )
+        self.inlet = self.store
+        self.pick_queue: Queue | TypedQueue | None = self.store if config.to is None else None
+
+    def start(self) -> None:
+        if self.router is not None:
+            lanes = self.store.lanes.values() if isinstance(self.store, TypedQueue) else [self.store]
+            for lane in lanes:
+                self.sim.process(_move(self, lane))
+
+    def raw_stats(self) -> dict[str, Any]:
+        return _picked_stats(self, super().raw_stats())

@@ -35,8 +35,11 @@ __all__ = [
     "Config",
     "Count",
     "Dist",
+    "Fraction",
     "Name",
+    "Period",
     "PositiveCount",
+    "PositiveReal",
     "PositiveSeconds",
     "Probability",
     "RouteSpec",
@@ -61,7 +64,7 @@ def config_error(message: str, sub: str | None = None) -> PydanticCustomError:
 class Config(BaseModel):
     """Base of every component configuration: frozen, unknown keys refused."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True)
 
     #: Short description of the table for docs/scenarios.md.
     doc_title: ClassVar[str] = ""
@@ -94,21 +97,52 @@ def show_value(value: Any) -> str:
     return repr(value)
 
 
-def _seconds(value: Any) -> float:
+_DURATION_HINT = "a duration such as '90s', '5m', '2h', '1d' or seconds"
+
+
+def _parse_seconds(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise config_error(f"got {show_value(value)} (expected {_DURATION_HINT})")
     try:
-        s = parse_duration(value)
+        return parse_duration(value)
     except DurationError as exc:
         raise config_error(str(exc)) from None
+
+
+def _seconds(value: Any) -> float:
+    s = _parse_seconds(value)
     if s < 0:
         raise config_error(f"got {show_value(value)} (expected a duration >= 0)")
     return s
 
 
 def _positive_seconds(value: Any) -> float:
-    s = _seconds(value)
+    s = _parse_seconds(value)
     if not s > 0:
         raise config_error(f"got {show_value(value)} (expected a duration > 0)")
     return s
+
+
+def _real(value: Any, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise config_error(f"got {show_value(value)} (expected a number{' > 0' if positive else ''})")
+    v = float(value)
+    if not math.isfinite(v) or (positive and not v > 0):
+        raise config_error(f"got {show_value(value)} (expected a finite number{' > 0' if positive else ''})")
+    return v
+
+
+def _fraction(value: Any) -> float:
+    v = _real(value, positive=False)
+    if not 0.0 < v <= 1.0:
+        raise config_error(f"got {show_value(value)} (expected a share in (0, 1])")
+    return v
+
+
+def _period(value: Any) -> tuple[float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise config_error(f"got {show_value(value)} (expected [start, end] durations)")
+    return _seconds(value[0]), _seconds(value[1])
 
 
 def _dist(value: Any) -> Distribution:
@@ -165,6 +199,12 @@ PositiveSeconds = Annotated[
 ]
 #: A time distribution (seconds): a table with ``dist`` and its parameters, or a duration.
 Dist = Annotated[Distribution, PlainValidator(_dist), WithJsonSchema({"type": ["object", "string", "number"]})]
+#: A number > 0 (lengths in m, speeds in m/s, rates).
+PositiveReal = Annotated[float, PlainValidator(lambda v: _real(v, True)), WithJsonSchema({"type": "number"})]
+#: A share in (0, 1] (an efficiency).
+Fraction = Annotated[float, PlainValidator(_fraction), WithJsonSchema({"type": "number"})]
+#: A [start, end] pair of durations, seconds.
+Period = Annotated[tuple[float, float], PlainValidator(_period), WithJsonSchema({"type": "array"})]
 #: A probability in [0, 1].
 Probability = Annotated[float, PlainValidator(_probability), WithJsonSchema({"type": "number"})]
 #: A whole number >= 0.

@@ -25,13 +25,13 @@ from collections.abc import Generator
 from typing import Any, Literal
 
 import simpy
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, model_validator
 from simpy import Interrupt
 
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State, TimeWeighted
-from .config import Route, config_error
+from .config import PositiveReal, Route, config_error
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .queues import Inlet
 from .server import Phase, Server, Stop
@@ -45,9 +45,9 @@ class ConveyorConfig(DowntimeConfig):
     doc_title = "conveyor"
 
     kind: Literal["conveyor"] = "conveyor"
-    length_m: PositiveFloat = Field(description="Length of the belt, m.")
-    speed_m_per_s: PositiveFloat = Field(description="Belt speed, m/s.")
-    pitch_m: PositiveFloat = Field(description="Minimum distance between parts on the belt (part + gap), m.")
+    length_m: PositiveReal = Field(description="Length of the belt, m.")
+    speed_m_per_s: PositiveReal = Field(description="Belt speed, m/s.")
+    pitch_m: PositiveReal = Field(description="Minimum distance between parts on the belt (part + gap), m.")
     accumulating: bool = Field(True, description="Whether parts queue up at a blocked end while the belt moves.")
     to: Route = Field(description="Node at the end of the conveyor (or a routing table).")
 
@@ -85,9 +85,9 @@ class _BeltServer(Server):
 
     conveyor: Conveyor
 
-    def add_stop(self, stop: Stop, interrupt: bool = True) -> None:
+    def add_stop(self, stop: Stop, interrupt: bool = True, in_repair: bool = False) -> None:
         self.conveyor.sync()
-        super().add_stop(stop, interrupt)
+        super().add_stop(stop, interrupt, in_repair)
 
     def remove_stop(self, stop: Stop) -> None:
         self.conveyor.sync()

@@ -25,7 +25,7 @@ import simpy
 from pydantic import Field, field_validator, model_validator
 
 from ..sim.distributions import Distribution
-from .config import Config, Dist, Name, PositiveCount, PositiveSeconds, Seconds, config_error
+from .config import Config, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
 from .server import BusyClock, Server, Stop
 
 __all__ = [
@@ -82,7 +82,7 @@ class CalendarConfig(Config):
     doc_title = "calendar"
 
     period: PositiveSeconds = Field(86400.0, description="Length of the repeating period, seconds (default 1d).")
-    work: list[tuple[Seconds, Seconds]] = Field(
+    work: list[Period] = Field(
         description="Working periods as [start, end] offsets into the period, seconds, in order."
     )
 
@@ -141,17 +141,22 @@ class RepairCrews:
         return self.resources[name]
 
 
+def _fail(server: Server, stop: Stop, crew: simpy.Resource | None, interrupt: bool = True) -> None:
+    """Stop ``server`` for a failure; without a crew its repair starts at once."""
+    server.add_stop(stop, interrupt=interrupt, in_repair=crew is None)
+    server.log_event("fail", stop.mode)
+
+
 def _repair(
     server: Server, stop: Stop, ttr: Distribution | float, crew: simpy.Resource | None, rng_name: str
 ) -> Generator[simpy.Event, Any, None]:
-    """Wait for a crew member, repair, give the server back."""
+    """Wait for a crew member (if any), repair, give the server back."""
     sim = server.sim
-    server.log_event("fail", stop.mode)
     req = None
     if crew is not None:
         req = crew.request()
         yield req
-    server.begin_repair()
+        server.begin_repair()
     duration = ttr if isinstance(ttr, float | int) else ttr.sample(sim.stream(rng_name))
     yield sim.timeout(duration)
     server.end_repair()
@@ -175,7 +180,7 @@ def breakdown(
     ``<server>/failures/<mode>/ttr``). Returns the repair process.
     """
     stop = Stop("failure", mode, policy)
-    server.add_stop(stop)
+    _fail(server, stop, crew)
     return server.sim.process(_repair(server, stop, ttr, crew, f"{server.path}/failures/{mode}/ttr"))
 
 
@@ -199,7 +204,7 @@ def _always(
     stop = Stop("failure", mode.name, mode.policy)
     while True:
         yield sim.timeout(ttf())
-        server.add_stop(stop)
+        _fail(server, stop, crew)
         yield from _repair(server, stop, mode.ttr, crew, f"{base}/ttr")
 
 
@@ -208,7 +213,7 @@ def _busy_expiry(mode: FailureModeConfig, ttf: Any, crew: simpy.Resource | None,
 
     def expire(server: Server) -> Stop:
         # Called by the server's own process when the clock runs out mid-work.
-        server.add_stop(stop, interrupt=False)
+        _fail(server, stop, crew, interrupt=False)
         for clock in server.busy_clocks:
             if clock.mode == mode.name:
                 clock.left = float("inf")  # stopped until the repair is done

@@ -26,12 +26,23 @@ from collections.abc import Generator
 from typing import Any, Literal
 
 import simpy
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, model_validator
 
 from ..sim.distributions import Exponential
 from ..sim.simulation import Simulation
 from ..sim.states import State
-from .config import Config, Count, Dist, Name, PositiveCount, PositiveSeconds, Route, config_error
+from .config import (
+    Config,
+    Count,
+    Dist,
+    Fraction,
+    Name,
+    PositiveCount,
+    PositiveReal,
+    PositiveSeconds,
+    Route,
+    config_error,
+)
 from .failures import FailureModeConfig
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .queues import Queue
@@ -87,9 +98,9 @@ class BowlFeederConfig(DowntimeConfig):
 
     kind: Literal["bowl_feeder"] = "bowl_feeder"
     part: Name = Field(description="Part type fed.")
-    feed_rate_per_min: PositiveFloat = Field(description="Parts reaching the orientation gate per minute.")
-    orientation_efficiency: float = Field(
-        1.0, gt=0.0, le=1.0, description="Share of parts passing the gate correctly oriented, (0, 1]."
+    feed_rate_per_min: PositiveReal = Field(description="Parts reaching the orientation gate per minute.")
+    orientation_efficiency: Fraction = Field(
+        1.0, description="Share of parts passing the gate correctly oriented, (0, 1]."
     )
     jams: JamConfig | None = Field(None, description="Jams (see *jams*).")
     hopper: HopperConfig | None = Field(None, description="Hopper supply (see *hopper*); none = unlimited.")

@@ -19,7 +19,18 @@ from pydantic import Field, field_validator
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES
-from .config import Config, Count, Dist, Name, PositiveCount, Probability, Route, RouteSpec
+from .config import (
+    Config,
+    Count,
+    Dist,
+    Name,
+    PositiveCount,
+    Probability,
+    Route,
+    RouteSpec,
+    config_error,
+    show_value,
+)
 from .failures import (
     CalendarConfig,
     FailureModeConfig,
@@ -103,7 +114,11 @@ class DowntimeConfig(NodeConfig):
     @field_validator("failures", mode="before")
     @classmethod
     def _one_or_many(cls, v: Any) -> Any:
-        return [v] if isinstance(v, dict) else v
+        if isinstance(v, dict):
+            return [v]
+        if not isinstance(v, list):
+            raise config_error(f"got {show_value(v)} (expected a failure table or a list of them)")
+        return v
 
     def references(self) -> list[Ref]:
         refs: list[Ref] = [(("failures", i, "crew"), "crew", f.crew) for i, f in enumerate(self.failures) if f.crew]

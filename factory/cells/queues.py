@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import simpy
 
@@ -258,7 +258,7 @@ class Queue(Inlet):
 
 
 class TypedQueue(Inlet):
-    """One FIFO lane per part type, each of capacity ``capacity``.
+    """One FIFO lane per part type, each of capacity ``capacity`` (or ``capacity[type]``).
 
     Used where a consumer takes parts by type (assembly kits, robot picks), so
     that a lane full of one type never blocks another type. Only the declared
@@ -266,13 +266,17 @@ class TypedQueue(Inlet):
     """
 
     def __init__(
-        self, sim: Simulation, path: str, types: Iterable[str], capacity: float = math.inf
+        self,
+        sim: Simulation,
+        path: str,
+        types: Iterable[str],
+        capacity: float | Mapping[str, float] = math.inf,
     ) -> None:
         self.sim = sim
         self.env = sim.env
         self.path = path
-        self.capacity = capacity
-        self.lanes: dict[str, Queue] = {t: Queue(sim, path, capacity) for t in types}
+        caps = capacity if isinstance(capacity, Mapping) else dict.fromkeys(types, capacity)
+        self.lanes: dict[str, Queue] = {t: Queue(sim, path, caps[t]) for t in types}
         # Kit consumers waiting: (event, needs); served in order when complete.
         self.kit_waiters: deque[tuple[simpy.Event, tuple[tuple[str, int], ...]]] = deque()
 

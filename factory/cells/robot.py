@@ -120,6 +120,8 @@ class Robot(EquipmentNode):
             else:
                 src = nodes[pick.from_]
                 store = getattr(src, "pick_queue", None)
+                if isinstance(store, TypedQueue):
+                    store = store.lane(pick.part)
                 if not isinstance(store, Queue):
                     raise ModelError(f"{self.path}: cannot pick from {src.path} (not a buffer, magazine or feeder)")
                 q = store

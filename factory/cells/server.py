@@ -140,11 +140,16 @@ class Server:
                 self._update()
 
     # -- stops ---------------------------------------------------------------
-    def add_stop(self, stop: Stop, interrupt: bool = True) -> None:
-        """Stop the server now (interrupting its process if it is working or waiting)."""
+    def add_stop(self, stop: Stop, interrupt: bool = True, in_repair: bool = False) -> None:
+        """Stop the server now (interrupting its process if it is working or waiting).
+
+        ``in_repair`` books a failure as down-in-repair at once (no crew to wait for).
+        """
         was_running = not self.stopped
         if stop.kind == "failure":
             self.n_failed += 1
+            if in_repair:
+                self.n_in_repair += 1
         elif stop.kind == "maintenance":
             self.n_maintenance += 1
         elif stop.kind == "shift":
@@ -190,8 +195,10 @@ class Server:
     def request_maintenance(self) -> simpy.Event:
         """An event that fires when scheduled maintenance has begun.
 
-        A server in the middle of an operation finishes it first; otherwise the
-        maintenance begins now. The caller ends it with ``remove_stop``.
+        A server in the middle of an operation finishes it and hands the part on
+        first (maintenance begins before it takes the next part, or as soon as it
+        is blocked); otherwise the maintenance begins now. The caller ends it with
+        ``remove_stop``.
         """
         ev = self.env.event()
         if self.phase is Phase.WORK:
@@ -201,7 +208,8 @@ class Server:
             ev.succeed()
         return ev
 
-    def _operation_done(self) -> None:
+    def _begin_deferred(self) -> None:
+        # Maintenance that waited for the operation in hand starts now.
         if self._maintenance_waiters:
             waiters, self._maintenance_waiters = self._maintenance_waiters, []
             for ev in waiters:
@@ -224,6 +232,7 @@ class Server:
 
     def acquire(self, queue: Queue, ptype: str | None = None) -> Generator[simpy.Event, Any, Part]:
         """Take the next part (of ``ptype``) from ``queue``, starved while waiting."""
+        self._begin_deferred()
         while True:
             if self.stopped:
                 yield from self.wait_ready()
@@ -247,6 +256,7 @@ class Server:
         self, make: Callable[[], simpy.Event], cancel: Callable[[simpy.Event], Any], activity: State
     ) -> Generator[simpy.Event, Any, Any]:
         """Wait for the event ``make()`` returns, in ``activity``; renewed after stops."""
+        self._begin_deferred()
         while True:
             if self.stopped:
                 yield from self.wait_ready()
@@ -299,13 +309,11 @@ class Server:
                 clock.left -= elapsed
             if stop is None:
                 if hit is None:
-                    self._operation_done()
                     return True
                 stop = hit.on_expiry(self)
             remaining -= elapsed
             if stop.policy == "scrap" and part is not None and activity is State.PRODUCTIVE:
                 self.node.scrap(part, f"{stop.kind}:{stop.mode}" if stop.mode else stop.kind)
-                self._operation_done()
                 return False
             if stop.policy == "restart" or (stop.policy == "scrap" and activity is not State.PRODUCTIVE):
                 remaining = duration
@@ -323,6 +331,9 @@ class Server:
                 yield from self.wait_ready()
             if inlet.try_put(part, src):
                 return
+            self._begin_deferred()
+            if self.stopped:
+                continue
             self.set_activity(State.BLOCKED)
             ev = inlet.put(part, src)
             if ev.triggered:

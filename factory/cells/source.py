@@ -52,8 +52,11 @@ class SourceConfig(NodeConfig):
     doc_title = "source"
 
     kind: Literal["source"] = "source"
-    part: Name | dict[Name, float] = Field(
-        description='Part type created, or a mix `{ a = 0.7, b = 0.3 }` of types with probabilities.'
+    part: Name | list[Name] | dict[Name, float] = Field(
+        description=(
+            "Part type created; a list `[a, b, c]` is created in turn (a kit, with `batch`); "
+            "a table `{ a = 0.7, b = 0.3 }` is a random mix."
+        )
     )
     interarrival: Dist | None = Field(None, description="Time between arrivals, seconds (distribution).")
     schedule: list[ScheduleEntry] | None = Field(None, description="Arrival schedule instead of `interarrival`.")
@@ -71,6 +74,8 @@ class SourceConfig(NodeConfig):
     @field_validator("part", mode="before")
     @classmethod
     def _mix(cls, v: Any) -> Any:
+        if isinstance(v, list) and not v:
+            raise config_error("got an empty list (expected part types)")
         if isinstance(v, dict):
             if not v:
                 raise config_error("got an empty table (expected part types with probabilities)")
@@ -105,7 +110,7 @@ class SourceConfig(NodeConfig):
 
     def part_types(self) -> list[str]:
         """Every part type this source can create."""
-        types = list(self.part) if isinstance(self.part, dict) else [self.part]
+        types = list(self.part) if isinstance(self.part, dict | list) else [self.part]
         for e in self.schedule or ():
             if e.part is not None and e.part not in types:
                 types.append(e.part)
@@ -136,6 +141,7 @@ class Source(Node):
         self.n_created = 0
         self.n_lost = 0
         self._mix_rng = sim.stream(f"{self.path}/mix") if isinstance(config.part, dict) else None
+        self._turn = 0
 
     def start(self) -> None:
         self.sim.process(self._run())
@@ -144,6 +150,10 @@ class Source(Node):
         part = self.config.part
         if isinstance(part, str):
             return part
+        if isinstance(part, list):
+            ptype = part[self._turn % len(part)]
+            self._turn += 1
+            return ptype
         assert self._mix_rng is not None
         u = self._mix_rng.random()
         acc = 0.0

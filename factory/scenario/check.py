@@ -14,6 +14,7 @@ import networkx as nx
 
 from ..cells.config import RouteSpec
 from ..cells.node import NodeConfig
+from ..sim.timeparse import format_duration
 from .schema import Scenario
 
 __all__ = ["Problem", "check"]
@@ -63,7 +64,8 @@ def _check_presence(scn: Scenario) -> Iterator[Problem]:
             None,
             None,
             ("scenario", "warmup"),
-            f"warm-up {scn.meta.warmup:g} s is not before until {scn.meta.until:g} s (expected warmup < until)",
+            f"warm-up {format_duration(scn.meta.warmup)} is not before until {format_duration(scn.meta.until)}"
+            " (expected warmup < until)",
         )
 
 
@@ -145,21 +147,28 @@ def _check_flow(scn: Scenario) -> Iterator[Problem]:
     can_exit: set[str] = set(sinks)
     for s in sinks:
         can_exit |= nx.ancestors(g, s)
-    dead = [n for n in reached if n not in can_exit]
+    dead = {n for n in reached if n not in can_exit}
     if not dead:
         return
     index = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
-    first = min(dead, key=lambda n: (("sources", "stations", "sinks").index(index[n][0]), index[n][1]))
+
+    def order(n: str) -> tuple[int, int]:
+        return ("sources", "stations", "sinks").index(index[n][0]), index[n][1]
+
+    # Blame where the parts get stuck: a group of dead nodes that parts cannot
+    # leave (a cycle without exit, or a dead end), not the nodes that feed it.
+    cond = nx.condensation(g.subgraph(dead))
+    stuck = [c for c in cond.nodes if cond.out_degree(c) == 0]
+    members = min((sorted(cond.nodes[c]["members"], key=order) for c in stuck), key=lambda m: order(m[0]))
+    first = members[0]
     section, i, cfg = index[first]
-    sub = g.subgraph(dead)
-    try:
-        cycle = nx.find_cycle(sub, source=first)
+    if len(members) > 1:
+        cycle = nx.find_cycle(g.subgraph(members), source=first)
         names = [u for u, _ in cycle] + [cycle[0][0]]
         msg = f"parts go round {' -> '.join(names)} and never reach a sink (expected an exit from the cycle)"
-    except nx.NetworkXNoCycle:
+    else:
         msg = "parts that reach here never reach a sink (expected a `to`, or a robot that picks from it)"
-    key: Key = ("to",) if cfg.route_specs() else ("name",)
-    yield Problem(section, i, key, msg)
+    yield Problem(section, i, ("to",), msg)
 
 
 def _check_types(scn: Scenario) -> Iterator[Problem]:
@@ -180,9 +189,6 @@ def _check_types(scn: Scenario) -> Iterator[Problem]:
                     if target in arriving and ptype not in arriving[target]:
                         arriving[target].add(ptype)
                         changed = True
-            for _, kind, store in cfg.references():
-                if kind == "pick" and store in nodes:
-                    pass  # picks take from a store; they add nothing to it
     for name, (section, i, cfg) in nodes.items():
         out = cfg.output_types(arriving[name])
         for key, spec in cfg.route_specs().items():

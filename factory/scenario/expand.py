@@ -63,9 +63,15 @@ def _format(value: Any, i: int, path: tuple[str | int, ...]) -> Any:
     return value
 
 
+def _show(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else repr(value)
+
+
 def _repeat_spec(value: Any, path: tuple[str | int, ...]) -> tuple[int, int, bool]:
     if isinstance(value, bool) or not isinstance(value, int | dict):
-        raise ExpandError(path, f"got {value!r} (expected a count or {{ count = N, start = 1, chain = false }})")
+        raise ExpandError(path, f"got {_show(value)} (expected a count or {{ count = N, start = 1, chain = false }})")
     if isinstance(value, int):
         count, start, chain = value, 1, False
     else:
@@ -76,12 +82,12 @@ def _repeat_spec(value: Any, path: tuple[str | int, ...]) -> tuple[int, int, boo
             raise ExpandError(path, "missing count (expected { count = N })")
         count, start, chain = value["count"], value.get("start", 1), value.get("chain", False)
         if isinstance(start, bool) or not isinstance(start, int) or start < 0:
-            raise ExpandError((*path, "start"), f"got {start!r} (expected a whole number >= 0)")
+            raise ExpandError((*path, "start"), f"got {_show(start)} (expected a whole number >= 0)")
         if not isinstance(chain, bool):
-            raise ExpandError((*path, "chain"), f"got {chain!r} (expected true or false)")
+            raise ExpandError((*path, "chain"), f"got {_show(chain)} (expected true or false)")
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         sub = path if isinstance(value, int) else (*path, "count")
-        raise ExpandError(sub, f"got {count!r} (expected a whole number >= 1)")
+        raise ExpandError(sub, f"got {_show(count)} (expected a whole number >= 1)")
     return count, start, chain
 
 
@@ -133,7 +139,7 @@ def expand(raw: dict[str, Any]) -> tuple[dict[str, Any], dict[tuple[str, int], O
             last = start + count - 1
             width = len(str(last))
             names = [
-                name.format(i=i) if "{i" in name else f"{name}{str(i).zfill(width)}"
+                _format(name, i, (section, index, "name")) if "{i" in name else f"{name}{str(i).zfill(width)}"
                 for i in range(start, last + 1)
             ]
             for k, i in enumerate(range(start, last + 1)):

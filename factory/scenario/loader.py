@@ -180,13 +180,92 @@ def _toml_error(text: str, path: str, message: str) -> ScenarioError:
     line = int(m.group(1)) if m else 1
     col = int(m.group(2)) if m else 0
     what = _AT_LINE.sub("", message)
-    field = "document"
-    for raw_line in text.splitlines()[:line]:
-        h = _HEADER.match(raw_line)
-        if h:
-            field = h.group(1).replace(" ", "")
     what = what[0].lower() + what[1:] if what else what
-    return ScenarioError(path, line, field, f"malformed TOML: {what} at column {col} (expected valid TOML)")
+    opened = _open_bracket_line(text, line, col)
+    if opened is not None and opened < line:
+        # an array or inline table that never closed: point at where it opened
+        return ScenarioError(
+            path, opened, _table_at(text, opened), f"malformed TOML: unclosed bracket opened here ({what}) (expected ']' or '}}')"
+        )
+    return ScenarioError(path, line, _table_at(text, line), f"malformed TOML: {what} at column {col} (expected valid TOML)")
+
+
+def _table_at(text: str, line: int) -> str:
+    """The table a line of ``text`` belongs to, with array-of-tables indices."""
+    counts: dict[str, int] = {}
+    current = "document"
+    for raw in text.splitlines()[:line]:
+        stripped = raw.strip()
+        if not stripped.startswith("["):
+            continue
+        aot = stripped.startswith("[[")
+        name = stripped.lstrip("[").split("]")[0].split("#")[0].strip().replace(" ", "")
+        if not name:
+            continue
+        parts = name.split(".")
+        resolved: list[str] = []
+        for k, part in enumerate(parts):
+            prefix = ".".join(parts[: k + 1])
+            last = k == len(parts) - 1
+            if last and aot:
+                counts[prefix] = counts.get(prefix, 0) + 1
+                resolved.append(f"{part}[{counts[prefix] - 1}]")
+            elif prefix in counts:
+                resolved.append(f"{part}[{counts[prefix] - 1}]")
+            else:
+                resolved.append(part)
+        current = ".".join(resolved)
+    return current
+
+
+def _open_bracket_line(text: str, line: int, col: int) -> int | None:
+    """Line of the outermost value bracket still open at (line, col), if any."""
+    stack: list[int] = []
+    ln = 1
+    i = 0
+    n = len(text)
+    at_line_start = True
+    while i < n:
+        ch = text[i]
+        if ln > line or (ln == line and col and i - text.rfind("\n", 0, i) - 1 >= col - 1):
+            break
+        if ch == "\n":
+            ln += 1
+            at_line_start = True
+            i += 1
+            continue
+        if ch in " \t\r":
+            i += 1
+            continue
+        if ch == "#":
+            while i < n and text[i] != "\n":
+                i += 1
+            continue
+        if at_line_start and ch == "[" and not stack:
+            while i < n and text[i] != "\n":  # a table header
+                i += 1
+            continue
+        at_line_start = False
+        if ch in "\"'":
+            triple = text.startswith(ch * 3, i)
+            end_seq = ch * 3 if triple else ch
+            j = i + len(end_seq)
+            while j < n:
+                if ch == '"' and text[j] == "\\":
+                    j += 2
+                    continue
+                if text.startswith(end_seq, j) or (not triple and text[j] == "\n"):
+                    break
+                j += 1
+            ln += text.count("\n", i, j)
+            i = j + len(end_seq)
+            continue
+        if ch in "[{":
+            stack.append(ln)
+        elif ch in "]}" and stack:
+            stack.pop()
+        i += 1
+    return stack[0] if stack else None
 
 
 def _located(
@@ -204,6 +283,29 @@ def _to_file_path(key: Path, origins: dict[tuple[str, int], Origin]) -> Path:
         if origin is not None:
             return origin.file_path(key[2:])
     return key
+
+
+def _walk_lenient(doc: Any, key: Sequence[str | int]) -> Path:
+    """A path of our own checks in document terms: list indices into what is a
+    single table in the file are dropped; keys that are absent are kept."""
+    out: list[str | int] = []
+    node = doc
+    for part in key:
+        if isinstance(node, dict):
+            if part in node:
+                node = node[part]
+            elif isinstance(part, int):
+                continue
+            else:
+                node = None
+            out.append(part)
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            out.append(part)
+            node = node[part]
+        else:
+            out.append(part)
+            node = None
+    return tuple(out)
 
 
 def _walk(doc: Any, loc: Sequence[str | int]) -> Path:
@@ -239,7 +341,8 @@ def _message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
         return "missing (a required key)", []
     if kind == "union_tag_invalid":
         tags = str(ctx.get("expected_tags", "")).replace("'", "")
-        return f"got {ctx.get('tag')!r} (expected one of: {tags})", ["kind"]
+        actual = err.get("input", {}).get("kind") if isinstance(err.get("input"), dict) else ctx.get("tag")
+        return f"got {show_value(actual)} (expected one of: {tags})", ["kind"]
     if kind == "literal_error":
         return f"got {got} (expected {ctx.get('expected')})", []
     if kind in ("bool_type", "bool_parsing"):
@@ -274,7 +377,11 @@ def _translate(
     best: tuple[int, int, ScenarioError] | None = None
     for order, err in enumerate(exc.errors()):
         message, extra = _message(err)  # type: ignore[arg-type]
-        key = (*_walk(doc, err["loc"]), *extra)
+        loc = err["loc"]
+        if err["type"] == "missing" and loc and isinstance(loc[-1], str):
+            key = (*_walk(doc, loc[:-1]), loc[-1])  # name the missing key
+        else:
+            key = (*_walk(doc, loc), *extra)
         instance = None
         if len(key) >= 2 and key[0] in NODE_SECTIONS and isinstance(key[1], int):
             o = origins.get((str(key[0]), key[1]))
@@ -293,7 +400,7 @@ def _problem_error(problems: list[Problem], scn: Scenario, overridden: list[Path
     best: tuple[int, int, ScenarioError] | None = None
     for order, prob in enumerate(problems):
         if prob.section is not None and prob.index is not None:
-            key: Path = (prob.section, prob.index, *prob.key)
+            key: Path = _walk_lenient(scn.document, (prob.section, prob.index, *prob.key))
             origin = scn.origins.get((prob.section, prob.index))
             message = prob.message
             if origin is not None and origin.instance is not None:

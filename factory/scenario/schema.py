@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_validator
 
-from ..cells.config import Config, Count, PositiveSeconds, Seconds, config_error
+from ..cells.config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from ..cells.failures import CalendarConfig, CrewConfig
 from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NodeConfig, kinds_in
@@ -92,9 +92,9 @@ def scenario_model() -> type[BaseModel]:
         sources=(list[_section_type("sources")], Field(default_factory=list)),
         stations=(list[_section_type("stations")], Field(default_factory=list)),
         sinks=(list[_section_type("sinks")], Field(default_factory=list)),
-        crews=(dict[str, CrewConfig], Field(default_factory=dict)),
-        calendars=(dict[str, CalendarConfig], Field(default_factory=dict)),
-        operators=(dict[str, OperatorPoolConfig], Field(default_factory=dict)),
+        crews=(dict[Name, CrewConfig], Field(default_factory=dict)),
+        calendars=(dict[Name, CalendarConfig], Field(default_factory=dict)),
+        operators=(dict[Name, OperatorPoolConfig], Field(default_factory=dict)),
     )
 
 
