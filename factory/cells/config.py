@@ -35,6 +35,7 @@ __all__ = [
     "Config",
     "Count",
     "Dist",
+    "DocType",
     "Fraction",
     "Name",
     "Period",
@@ -51,6 +52,14 @@ __all__ = [
 
 #: Names of nodes, crews, calendars, templates and part types.
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+
+
+@dataclass(frozen=True)
+class DocType:
+    """How a field type is described in docs/scenarios.md: its type and unit."""
+
+    type: str
+    unit: str = ""
 
 
 def config_error(message: str, sub: str | None = None) -> PydanticCustomError:
@@ -192,27 +201,47 @@ def _name(value: Any) -> str:
 
 
 #: A duration in seconds, >= 0 (``"90s"``, ``"5m"``, ``"2h"``, ``"1d"`` or a number).
-Seconds = Annotated[float, PlainValidator(_seconds), WithJsonSchema({"type": ["string", "number"]})]
+Seconds = Annotated[
+    float, PlainValidator(_seconds), WithJsonSchema({"type": ["string", "number"]}), DocType("duration >= 0", "s")
+]
 #: A duration in seconds, > 0.
 PositiveSeconds = Annotated[
-    float, PlainValidator(_positive_seconds), WithJsonSchema({"type": ["string", "number"]})
+    float,
+    PlainValidator(_positive_seconds),
+    WithJsonSchema({"type": ["string", "number"]}),
+    DocType("duration > 0", "s"),
 ]
 #: A time distribution (seconds): a table with ``dist`` and its parameters, or a duration.
-Dist = Annotated[Distribution, PlainValidator(_dist), WithJsonSchema({"type": ["object", "string", "number"]})]
+Dist = Annotated[
+    Distribution,
+    PlainValidator(_dist),
+    WithJsonSchema({"type": ["object", "string", "number"]}),
+    DocType("distribution", "s"),
+]
 #: A number > 0 (lengths in m, speeds in m/s, rates).
-PositiveReal = Annotated[float, PlainValidator(lambda v: _real(v, True)), WithJsonSchema({"type": "number"})]
+PositiveReal = Annotated[
+    float, PlainValidator(lambda v: _real(v, True)), WithJsonSchema({"type": "number"}), DocType("number > 0")
+]
 #: A share in (0, 1] (an efficiency).
-Fraction = Annotated[float, PlainValidator(_fraction), WithJsonSchema({"type": "number"})]
+Fraction = Annotated[float, PlainValidator(_fraction), WithJsonSchema({"type": "number"}), DocType("share in (0, 1]")]
 #: A [start, end] pair of durations, seconds.
-Period = Annotated[tuple[float, float], PlainValidator(_period), WithJsonSchema({"type": "array"})]
+Period = Annotated[
+    tuple[float, float], PlainValidator(_period), WithJsonSchema({"type": "array"}), DocType("[start, end]", "s")
+]
 #: A probability in [0, 1].
-Probability = Annotated[float, PlainValidator(_probability), WithJsonSchema({"type": "number"})]
+Probability = Annotated[
+    float, PlainValidator(_probability), WithJsonSchema({"type": "number"}), DocType("probability in [0, 1]")
+]
 #: A whole number >= 0.
-Count = Annotated[int, PlainValidator(lambda v: _count(v, 0)), WithJsonSchema({"type": "integer"})]
+Count = Annotated[
+    int, PlainValidator(lambda v: _count(v, 0)), WithJsonSchema({"type": "integer"}), DocType("integer >= 0")
+]
 #: A whole number >= 1.
-PositiveCount = Annotated[int, PlainValidator(lambda v: _count(v, 1)), WithJsonSchema({"type": "integer"})]
+PositiveCount = Annotated[
+    int, PlainValidator(lambda v: _count(v, 1)), WithJsonSchema({"type": "integer"}), DocType("integer >= 1")
+]
 #: A name (``m1``, ``R07``, ``bowl-1``).
-Name = Annotated[str, PlainValidator(_name), WithJsonSchema({"type": "string"})]
+Name = Annotated[str, PlainValidator(_name), WithJsonSchema({"type": "string"}), DocType("name")]
 
 
 @dataclass(frozen=True)
@@ -288,4 +317,5 @@ Route = Annotated[
     RouteSpec,
     PlainValidator(_route),
     WithJsonSchema({"type": ["string", "object"]}),
+    DocType("route"),
 ]

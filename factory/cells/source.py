@@ -68,7 +68,11 @@ class SourceConfig(NodeConfig):
     limit: PositiveCount | None = Field(None, description="Stop after creating this many parts.")
     to: Route = Field(description="Node that takes the parts (or a routing table).")
     on_full: Literal["block", "drop"] = Field(
-        "block", description="`block`: hold the part until taken; `drop`: count it lost and go on."
+        "block",
+        description=(
+            "`block`: hold the part until taken (the next interarrival time starts then); "
+            "`drop`: count it lost and go on."
+        ),
     )
 
     @field_validator("part", mode="before")
@@ -165,7 +169,11 @@ class Source(Node):
         return names[-1]
 
     def _arrivals(self) -> Generator[tuple[float, str | None, int], None, None]:
-        """(time, part type or None for the default, quantity) of each arrival."""
+        """(time, part type or None for the default, quantity) of each arrival.
+
+        Interarrival times count from the moment the previous arrival has left the
+        source (a blocked source delays what follows); schedule times are absolute.
+        """
         cfg = self.config
         if cfg.schedule is not None:
             entries = sorted(cfg.schedule, key=lambda e: e.at)
@@ -181,7 +189,7 @@ class Source(Node):
         t = cfg.first if cfg.first is not None else ia()
         while True:
             yield t, None, cfg.batch
-            t += ia()
+            t = self.sim.now + ia()
 
     def _run(self) -> Generator[simpy.Event, Any, None]:
         cfg = self.config

@@ -502,4 +502,11 @@ def distribution_from_spec(spec: Mapping[str, Any], *, time: bool = True) -> Dis
             kwargs[names.get(param, param)] = _numbers(param, raw, is_time)
         else:
             kwargs[names.get(param, param)] = _number(param, raw, is_time)
-    return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except DistributionError as exc:
+        raw = spec.get(exc.param)
+        if isinstance(raw, str) and exc.message.startswith("got ") and " (" in exc.message:
+            # show the value as written ("-5s"), not as parsed (-5.0)
+            raise DistributionError(exc.param, f"got {raw!r}{exc.message[exc.message.index(' ('):]}") from None
+        raise

@@ -1,0 +1,185 @@
+"""Generate the key reference of docs/scenarios.md from the configuration models.
+
+Every table a scenario can contain is a pydantic model owned by its component;
+this module renders each model's keys with their type, unit, default and
+description, so the reference can never drift from the code. The generated part
+of docs/scenarios.md sits between the ``BEGIN``/``END`` markers below.
+
+    python -m factory.scenario.docgen docs/scenarios.md          # rewrite the reference
+    python -m factory.scenario.docgen --check docs/scenarios.md  # exit 1 if out of date
+"""
+
+from __future__ import annotations
+
+import argparse
+import enum
+import sys
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticUndefined
+
+from ..cells.config import Config, DocType, RouteSpec
+from ..cells.failures import CalendarConfig, CrewConfig, FailureModeConfig, MaintenanceConfig
+from ..cells.feeder import HopperConfig, JamConfig
+from ..cells.manual import OperatorPoolConfig
+from ..cells.node import NODE_KINDS
+from ..cells.robot import GripperConfig, PickConfig
+from ..cells.source import ScheduleEntry
+from ..sim.distributions import Distribution
+from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
+
+__all__ = ["BEGIN", "END", "render_reference", "update_file"]
+
+BEGIN = "<!-- BEGIN GENERATED KEY REFERENCE (python -m factory.scenario.docgen docs/scenarios.md) -->"
+END = "<!-- END GENERATED KEY REFERENCE -->"
+
+#: Shared sub-tables, documented once each.
+SUBTABLES: tuple[type[Config], ...] = (
+    FailureModeConfig,
+    MaintenanceConfig,
+    ScheduleEntry,
+    PickConfig,
+    GripperConfig,
+    JamConfig,
+    HopperConfig,
+)
+
+
+def _doc_type(meta: list[Any]) -> DocType | None:
+    return next((m for m in meta if isinstance(m, DocType)), None)
+
+
+def _describe(annotation: Any, meta: list[Any] | None = None) -> tuple[str, str]:
+    """(type, unit) of an annotation, for the reference tables."""
+    meta = list(meta or [])
+    if get_origin(annotation) is typing.Annotated:
+        base, *extra = get_args(annotation)
+        return _describe(base, [*meta, *extra])
+    dt = _doc_type(meta)
+    if dt is not None:
+        return dt.type, dt.unit
+    origin = get_origin(annotation)
+    if origin in (Union, types.UnionType):
+        parts = [a for a in get_args(annotation) if a is not type(None)]
+        described = [_describe(a) for a in parts]
+        units = {u for _, u in described if u}
+        return " or ".join(t for t, _ in described), "/".join(sorted(units))
+    if origin is Literal:
+        return "one of " + ", ".join(f"`{v}`" for v in get_args(annotation)), ""
+    if origin is list:
+        (item,) = get_args(annotation)
+        t, u = _describe(item)
+        return f"list of {t}", u
+    if origin is dict:
+        k, v = get_args(annotation)
+        kt, _ = _describe(k)
+        vt, vu = _describe(v)
+        return f"table {kt} = {vt}", vu
+    if isinstance(annotation, type):
+        if issubclass(annotation, BaseModel):
+            return f"table ({getattr(annotation, 'doc_title', annotation.__name__)})", ""
+        if issubclass(annotation, bool):
+            return "true or false", ""
+        if issubclass(annotation, int):
+            return "integer", ""
+        if issubclass(annotation, float):
+            return "number", ""
+        if issubclass(annotation, str):
+            return "string", ""
+        if issubclass(annotation, Distribution):
+            return "distribution", "s"
+        if issubclass(annotation, RouteSpec):
+            return "route", ""
+        if issubclass(annotation, enum.Enum):
+            return "one of " + ", ".join(f"`{m.value}`" for m in annotation), ""
+    return str(annotation), ""
+
+
+def _default(info: FieldInfo) -> str:
+    if info.is_required():
+        return "required"
+    if info.default_factory is not None:
+        value = info.default_factory()  # type: ignore[call-arg]
+        if isinstance(value, BaseModel):
+            return "see table"
+        return "`[]`" if value == [] else "`{}`" if value == {} else f"`{value!r}`"
+    value = info.default
+    if value is PydanticUndefined or value is None:
+        return "none"
+    if isinstance(value, bool):
+        return f"`{str(value).lower()}`"
+    if isinstance(value, str):
+        return f'`"{value}"`'
+    return f"`{value:g}`" if isinstance(value, float) else f"`{value}`"
+
+
+def _table(model: type[Config], title: str, intro: str = "") -> list[str]:
+    out = [f"### {title}", ""]
+    doc = (model.__doc__ or "").strip().splitlines()[0] if model.__doc__ else ""
+    if intro or doc:
+        out += [intro or doc, ""]
+    out += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
+    for name, info in model.model_fields.items():
+        key = info.alias or name
+        ftype, unit = _describe(info.annotation, list(info.metadata))
+        desc = (info.description or ("Selects this kind." if key == "kind" else "")).replace("|", "\\|")
+        out.append(f"| `{key}` | {ftype.replace('|', chr(92) + '|')} | {unit or '-'} | {_default(info)} | {desc} |")
+    out.append("")
+    return out
+
+
+def render_reference() -> str:
+    """The generated key reference (Markdown)."""
+    lines: list[str] = [BEGIN, "", "## Key reference", ""]
+    lines += _table(ScenarioMeta, "`[scenario]`")
+    lines += _table(ResultsConfig, "`[results]`")
+    lines += _table(CrewConfig, "`[crews.<name>]`")
+    lines += _table(CalendarConfig, "`[calendars.<name>]`")
+    lines += _table(OperatorPoolConfig, "`[operators.<name>]`")
+    for section in ("sources", "stations", "sinks"):
+        kinds = sorted(k for (s, k) in NODE_KINDS if s == section)
+        for kind in kinds:
+            cls = NODE_KINDS[(section, kind)]
+            default = " (the default kind)" if kind == DEFAULT_KINDS[section] else ""
+            lines += _table(cls.config_type, f"`[[{section}]]` kind `{kind}`{default}")
+    lines += ["## Sub-tables", ""]
+    for model in SUBTABLES:
+        lines += _table(model, model.doc_title)
+    lines += [END]
+    return "\n".join(lines) + "\n"
+
+
+def update_file(path: Path, check: bool = False) -> bool:
+    """Rewrite the generated part of ``path``; with ``check``, only compare. True if up to date."""
+    text = path.read_text(encoding="utf-8")
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{path}: markers not found")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    new = head + render_reference().rstrip("\n") + tail
+    if new == text:
+        return True
+    if not check:
+        path.write_text(new, encoding="utf-8")
+    return False
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m factory.scenario.docgen")
+    p.add_argument("file", type=Path)
+    p.add_argument("--check", action="store_true", help="exit 1 if the file is out of date")
+    args = p.parse_args(argv)
+    ok = update_file(args.file, check=args.check)
+    if args.check and not ok:
+        sys.stderr.write(f"{args.file}: key reference is out of date; run python -m factory.scenario.docgen {args.file}\n")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

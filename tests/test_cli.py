@@ -1,0 +1,146 @@
+"""The ``factory`` command: run, validate, options, output and exit codes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from factory.cli import main
+
+TWO = """
+[scenario]
+name = "two-machines"
+until = "100h"
+warmup = "10h"
+[[sources]]
+name = "in"
+part = "widget"
+interarrival = { dist = "exponential", mean = "60s" }
+to = "m1"
+[[stations]]
+name = "m1"
+servers = 1
+process = { dist = "exponential", mean = "50s" }
+buffer = 10
+to = "out"
+failures = { ttf = { dist = "exponential", mean = "8h" }, ttr = { dist = "exponential", mean = "20m" } }
+[[sinks]]
+name = "out"
+"""
+
+
+@pytest.fixture
+def two(tmp_path: Path) -> Path:
+    p = tmp_path / "two.toml"
+    p.write_text(TWO)
+    return p
+
+
+def test_run_prints_a_summary_table(two: Path, capsys) -> None:
+    assert main(["run", str(two), "--seed", "3", "--until", "20h"]) == 0
+    out = capsys.readouterr().out
+    assert "scenario two-machines  seed 3  until 20h" in out
+    assert "digest " in out and "throughput" in out
+    lines = [ln for ln in out.splitlines() if ln.startswith("m1 ")]
+    assert len(lines) == 1 and "machine" in lines[0]
+
+
+def test_run_json_and_out_folder(two: Path, tmp_path: Path, capsys) -> None:
+    out_dir = tmp_path / "res"
+    assert main(["run", str(two), "--seed", "3", "--json", "--out", str(out_dir), "--events", "full"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["seed"] == 3 and doc["until_s"] == 360000.0 and len(doc["digest"]) == 64
+    assert {s["station"] for s in doc["stations"]} == {"in", "m1", "out"}
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert summary["digest"] == doc["digest"]
+    assert sorted(p.name for p in out_dir.iterdir()) == [
+        "events.parquet", "parts.parquet", "stations.csv", "summary.json", "timeseries.parquet"
+    ]
+    ev = pd.read_parquet(out_dir / "events.parquet")
+    assert {"arrive", "start", "state", "create", "exit"} <= set(ev["kind"])
+
+
+def test_set_overrides_a_value(two: Path, capsys) -> None:
+    assert main(["run", str(two), "--json", "--until", "20h", "--set", "stations.m1.servers=2"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    m1 = next(s for s in doc["stations"] if s["station"] == "m1")
+    assert m1["servers"] == 2
+
+
+def test_validate(two: Path, capsys) -> None:
+    assert main(["validate", str(two)]) == 0
+    assert capsys.readouterr().out.startswith(f"ok: {two}: two-machines")
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["run", "{two}", "--until", "5q"], "error: --until: got '5q'"),
+        (["run", "{two}", "--seed", "-1"], "error: --seed: got -1"),
+        (["run", "{two}", "--seed", "x"], "error: argument --seed: invalid int value"),
+        (["run", "{two}", "--warmup", "200h"], "error: --warmup: 8d8h is not before until"),
+        (["run", "{two}", "--set", "stations.m9.servers=2"], "error: --set: stations.m9: no table named 'm9'"),
+        (["run", "{two}", "--set", "stations.m1.servers=0"], "error: --set: stations[0].servers: got 0"),
+        (["run", "{two}", "--set", "nonsense"], "error: --set: nonsense: missing '='"),
+        (["run", "{two}", "--events", "all"], "error: argument --events: invalid choice"),
+        (["run", "missing.toml"], "error: missing.toml: no such file"),
+        (["validate", "{dir}"], "is a directory"),
+        (["frobnicate"], "error: argument COMMAND: invalid choice"),
+    ],
+)
+def test_bad_input_gives_one_line_and_exit_2(two: Path, args: list[str], fragment: str, capsys) -> None:
+    argv = [a.format(two=two, dir=two.parent) for a in args]
+    with pytest.raises(SystemExit) if args[0] == "frobnicate" or "invalid" in fragment else _no_raise() as exc:
+        code = main(argv)
+    code = exc.value.code if exc is not None and hasattr(exc, "value") else code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("error: ")
+    assert fragment in err
+    assert "Traceback" not in err
+
+
+class _no_raise:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+@pytest.mark.timeout(120)
+def test_console_script_runs_and_progress_bar(two: Path) -> None:
+    exe = Path(sys.executable).with_name("factory")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "factory.cli"]
+    out = subprocess.run(
+        [*cmd, "run", str(two), "--until", "200h", "--progress", "always"],
+        capture_output=True, text=True, timeout=100,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "100.0%" in out.stderr and "sim-h/s" in out.stderr and "ETA" in out.stderr
+    assert "throughput" in out.stdout
+
+
+@pytest.mark.timeout(120)
+def test_no_progress_bar_when_not_a_terminal(two: Path) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "factory.cli", "run", str(two), "--until", "20h"],
+        capture_output=True, text=True, timeout=100, env={**os.environ, "TERM": "xterm"},
+    )
+    assert out.returncode == 0 and out.stderr == ""
+
+
+@pytest.mark.timeout(120)
+def test_bad_scenario_via_console_exit_code(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TWO.replace('mean = "50s"', 'mean = "-50s"'))
+    out = subprocess.run([sys.executable, "-m", "factory.cli", "run", str(bad)], capture_output=True, text=True, timeout=100)
+    assert out.returncode == 2
+    assert out.stderr == f"error: {bad}:14: stations[0].process.mean: got '-50s' (expected a value > 0)\n"
+    assert out.stdout == ""
