@@ -62,13 +62,24 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None, metavar="DIR", help="write results into DIR")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
         help="override a scenario value, e.g. stations.m1.servers=2 (repeatable)",
     )
-    r.add_argument("--events", choices=("none", "summary", "full"), default=None, help="events kept in the results")
+    r.add_argument(
+        "--events",
+        choices=("none", "summary", "full"),
+        default=None,
+        help="events kept in the results",
+    )
     r.add_argument("--bus", choices=("local",), default="local", help="message bus of the controllers")
     r.add_argument(
-        "--progress", choices=("auto", "always", "never"), default="auto",
+        "--progress",
+        choices=("auto", "always", "never"),
+        default="auto",
         help="progress bar on stderr (auto: on a terminal, for runs over 2 s)",
     )
 
@@ -139,7 +150,8 @@ def _run(args: argparse.Namespace) -> int:
     start = warmup if warmup is not None else scn.meta.warmup
     if not start < horizon:
         raise _BadArgument(
-            f"--warmup: {format_duration(start)} is not before until {format_duration(horizon)} (expected warmup < until)"
+            f"--warmup: {format_duration(start)} is not before until {format_duration(horizon)}"
+            " (expected warmup < until)"
         )
     bar = _Progress(sys.stderr, args.progress)
     try:
@@ -187,7 +199,7 @@ class _Progress:
         self.last = wall
         frac = min(1.0, now / until) if until > 0 else 1.0
         width = 30
-        filled = int(round(frac * width))
+        filled = round(frac * width)
         rate = now / elapsed if elapsed > 0 else math.inf
         eta = (until - now) / rate if rate > 0 and math.isfinite(rate) else 0.0
         line = (
@@ -244,8 +256,13 @@ def _table(res: RunResult) -> str:
     lines.append(header)
     lines.append("-" * len(header))
     for name, row in res.stations.iterrows():
-        cells = [str(name)[:14].ljust(14), str(row["kind"])[:11].ljust(11), _fmt(int(row["servers"])).rjust(7)]
+        cells = [
+            str(name)[:14].ljust(14),
+            str(row["kind"])[:11].ljust(11),
+            _fmt(int(row["servers"])).rjust(7),
+        ]
         for label, w, col in cols[3:]:
+            assert col is not None
             v = row[col]
             if label in ("util", "starved", "blocked", "down"):
                 cells.append(("-" if v != v else f"{v * 100:.1f}%").rjust(w))

@@ -60,7 +60,11 @@ def test_run_json_and_out_folder(two: Path, tmp_path: Path, capsys) -> None:
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["digest"] == doc["digest"]
     assert sorted(p.name for p in out_dir.iterdir()) == [
-        "events.parquet", "parts.parquet", "stations.csv", "summary.json", "timeseries.parquet"
+        "events.parquet",
+        "parts.parquet",
+        "stations.csv",
+        "summary.json",
+        "timeseries.parquet",
     ]
     ev = pd.read_parquet(out_dir / "events.parquet")
     assert {"arrive", "start", "state", "create", "exit"} <= set(ev["kind"])
@@ -85,8 +89,14 @@ def test_validate(two: Path, capsys) -> None:
         (["run", "{two}", "--seed", "-1"], "error: --seed: got -1"),
         (["run", "{two}", "--seed", "x"], "error: argument --seed: invalid int value"),
         (["run", "{two}", "--warmup", "200h"], "error: --warmup: 8d8h is not before until"),
-        (["run", "{two}", "--set", "stations.m9.servers=2"], "error: --set: stations.m9: no table named 'm9'"),
-        (["run", "{two}", "--set", "stations.m1.servers=0"], "error: --set: stations[0].servers: got 0"),
+        (
+            ["run", "{two}", "--set", "stations.m9.servers=2"],
+            "error: --set: stations.m9: no table named 'm9'",
+        ),
+        (
+            ["run", "{two}", "--set", "stations.m1.servers=0"],
+            "error: --set: stations[0].servers: got 0",
+        ),
         (["run", "{two}", "--set", "nonsense"], "error: --set: nonsense: missing '='"),
         (["run", "{two}", "--events", "all"], "error: argument --events: invalid choice"),
         (["run", "missing.toml"], "error: missing.toml: no such file"),
@@ -120,7 +130,9 @@ def test_console_script_runs_and_progress_bar(two: Path) -> None:
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "factory.cli"]
     out = subprocess.run(
         [*cmd, "run", str(two), "--until", "200h", "--progress", "always"],
-        capture_output=True, text=True, timeout=100,
+        capture_output=True,
+        text=True,
+        timeout=100,
     )
     assert out.returncode == 0, out.stderr
     assert "100.0%" in out.stderr and "sim-h/s" in out.stderr and "ETA" in out.stderr
@@ -131,7 +143,10 @@ def test_console_script_runs_and_progress_bar(two: Path) -> None:
 def test_no_progress_bar_when_not_a_terminal(two: Path) -> None:
     out = subprocess.run(
         [sys.executable, "-m", "factory.cli", "run", str(two), "--until", "20h"],
-        capture_output=True, text=True, timeout=100, env={**os.environ, "TERM": "xterm"},
+        capture_output=True,
+        text=True,
+        timeout=100,
+        env={**os.environ, "TERM": "xterm"},
     )
     assert out.returncode == 0 and out.stderr == ""
 
@@ -140,7 +155,12 @@ def test_no_progress_bar_when_not_a_terminal(two: Path) -> None:
 def test_bad_scenario_via_console_exit_code(tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(TWO.replace('mean = "50s"', 'mean = "-50s"'))
-    out = subprocess.run([sys.executable, "-m", "factory.cli", "run", str(bad)], capture_output=True, text=True, timeout=100)
+    out = subprocess.run(
+        [sys.executable, "-m", "factory.cli", "run", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=100,
+    )
     assert out.returncode == 2
     assert out.stderr == f"error: {bad}:14: stations[0].process.mean: got '-50s' (expected a value > 0)\n"
     assert out.stdout == ""

@@ -87,7 +87,9 @@ def test_same_digest_in_another_process(tmp_path) -> None:
 
 def test_adding_a_station_leaves_other_streams_alone() -> None:
     # common random numbers: a new, unconnected line must not change m1's draws
-    extra = SCENARIO + """
+    extra = (
+        SCENARIO
+        + """
 [[sources]]
 name = "in2"
 part = "z"
@@ -98,6 +100,8 @@ name = "other"
 process = { dist = "exponential", mean = "20s" }
 to = "out"
 """
+    )
+
     def m1_starts(text: str) -> list[float]:
         res = factory.run(factory.loads_scenario(text), seed=5, events="full")
         e = res.events

@@ -16,7 +16,11 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
 def test_there_are_scenarios() -> None:
-    assert {p.name for p in SCENARIOS} >= {"flexible_cell.toml", "two_machines.toml", "robot_line.toml"}
+    assert {p.name for p in SCENARIOS} >= {
+        "flexible_cell.toml",
+        "two_machines.toml",
+        "robot_line.toml",
+    }
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
@@ -27,8 +31,17 @@ def test_scenario_runs_and_balances(path: Path) -> None:
     assert k["parts_out"] > 0
     assert k["wip_start"] + k["parts_in"] == k["parts_out"] + k["parts_scrapped"] + k["parts_consumed"] + k["wip_end"]
     eq = res.stations[res.stations["servers"] > 0]
-    shares = eq[["utilization", "setup_share", "starved_share", "blocked_share", "down_share",
-                 "scheduled_down_share", "off_shift_share"]].sum(axis=1)
+    shares = eq[
+        [
+            "utilization",
+            "setup_share",
+            "starved_share",
+            "blocked_share",
+            "down_share",
+            "scheduled_down_share",
+            "off_shift_share",
+        ]
+    ].sum(axis=1)
     assert (shares - 1).abs().max() < 1e-9
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import simpy
 from pydantic import Field, model_validator
@@ -103,9 +103,8 @@ class Assembly(EquipmentNode):
         output = self.config.output_type
         log = self.sim.recorder.log
         while True:
-            kit: list[Part] = yield from server.wait_for(
-                lambda: lanes.get_kit(needs), lanes.cancel_kit, State.STARVED
-            )
+            got = yield from server.wait_for(lambda: lanes.get_kit(needs), lanes.cancel_kit, State.STARVED)
+            kit = cast(list[Part], got.value)
             base = next(p for p in kit if p.type == base_type)
             server.part = base
             log("start", server.path, base.id, "")

@@ -43,8 +43,8 @@ __all__ = [
     "PositiveReal",
     "PositiveSeconds",
     "Probability",
-    "RouteSpec",
     "Route",
+    "RouteSpec",
     "Seconds",
     "config_error",
     "show_value",
@@ -160,7 +160,7 @@ def _dist(value: Any) -> Distribution:
     if not isinstance(value, dict | str | int | float) or isinstance(value, bool):
         raise config_error(
             f"got {show_value(value)} (expected a distribution table such as "
-            "{ dist = \"exponential\", mean = \"5m\" } or a duration)"
+            '{ dist = "exponential", mean = "5m" } or a duration)'
         )
     try:
         return distribution_from_spec(value, time=True)
@@ -202,7 +202,10 @@ def _name(value: Any) -> str:
 
 #: A duration in seconds, >= 0 (``"90s"``, ``"5m"``, ``"2h"``, ``"1d"`` or a number).
 Seconds = Annotated[
-    float, PlainValidator(_seconds), WithJsonSchema({"type": ["string", "number"]}), DocType("duration >= 0", "s")
+    float,
+    PlainValidator(_seconds),
+    WithJsonSchema({"type": ["string", "number"]}),
+    DocType("duration >= 0", "s"),
 ]
 #: A duration in seconds, > 0.
 PositiveSeconds = Annotated[
@@ -220,25 +223,40 @@ Dist = Annotated[
 ]
 #: A number > 0 (lengths in m, speeds in m/s, rates).
 PositiveReal = Annotated[
-    float, PlainValidator(lambda v: _real(v, True)), WithJsonSchema({"type": "number"}), DocType("number > 0")
+    float,
+    PlainValidator(lambda v: _real(v, True)),
+    WithJsonSchema({"type": "number"}),
+    DocType("number > 0"),
 ]
 #: A share in (0, 1] (an efficiency).
 Fraction = Annotated[float, PlainValidator(_fraction), WithJsonSchema({"type": "number"}), DocType("share in (0, 1]")]
 #: A [start, end] pair of durations, seconds.
 Period = Annotated[
-    tuple[float, float], PlainValidator(_period), WithJsonSchema({"type": "array"}), DocType("[start, end]", "s")
+    tuple[float, float],
+    PlainValidator(_period),
+    WithJsonSchema({"type": "array"}),
+    DocType("[start, end]", "s"),
 ]
 #: A probability in [0, 1].
 Probability = Annotated[
-    float, PlainValidator(_probability), WithJsonSchema({"type": "number"}), DocType("probability in [0, 1]")
+    float,
+    PlainValidator(_probability),
+    WithJsonSchema({"type": "number"}),
+    DocType("probability in [0, 1]"),
 ]
 #: A whole number >= 0.
 Count = Annotated[
-    int, PlainValidator(lambda v: _count(v, 0)), WithJsonSchema({"type": "integer"}), DocType("integer >= 0")
+    int,
+    PlainValidator(lambda v: _count(v, 0)),
+    WithJsonSchema({"type": "integer"}),
+    DocType("integer >= 0"),
 ]
 #: A whole number >= 1.
 PositiveCount = Annotated[
-    int, PlainValidator(lambda v: _count(v, 1)), WithJsonSchema({"type": "integer"}), DocType("integer >= 1")
+    int,
+    PlainValidator(lambda v: _count(v, 1)),
+    WithJsonSchema({"type": "integer"}),
+    DocType("integer >= 1"),
 ]
 #: A name (``m1``, ``R07``, ``bowl-1``).
 Name = Annotated[str, PlainValidator(_name), WithJsonSchema({"type": "string"}), DocType("name")]
@@ -271,20 +289,19 @@ def _route(value: Any) -> RouteSpec:
     if not isinstance(value, dict):
         raise config_error(
             f"got {show_value(value)} (expected a node name, a probability table "
-            "{ a = 0.3, b = 0.7 } or { by_part = { type = \"node\" } })"
+            '{ a = 0.3, b = 0.7 } or { by_part = { type = "node" } })'
         )
     if not value:
         raise config_error("got an empty table (expected at least one target)")
     if "by_part" in value:
         if len(value) != 1:
             other = next(k for k in value if k != "by_part")
-            raise config_error(
-                "a route with by_part takes no other keys (expected only by_part)", sub=str(other)
-            )
+            raise config_error("a route with by_part takes no other keys (expected only by_part)", sub=str(other))
         table = value["by_part"]
         if not isinstance(table, dict) or not table:
             raise config_error(
-                f"got {show_value(table)} (expected a table of part type = node name)", sub="by_part"
+                f"got {show_value(table)} (expected a table of part type = node name)",
+                sub="by_part",
             )
         pairs = []
         for ptype, target in table.items():

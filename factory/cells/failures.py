@@ -25,7 +25,16 @@ import simpy
 from pydantic import Field, field_validator, model_validator
 
 from ..sim.distributions import Distribution
-from .config import Config, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
+from .config import (
+    Config,
+    Dist,
+    Name,
+    Period,
+    PositiveCount,
+    PositiveSeconds,
+    Seconds,
+    config_error,
+)
 from .server import BusyClock, Server, Stop
 
 __all__ = [
@@ -50,7 +59,8 @@ class FailureModeConfig(Config):
     ttf: Dist = Field(description="Time to failure, seconds (distribution).")
     ttr: Dist = Field(description="Time to repair once a crew has started, seconds (distribution).")
     clock: Literal["always", "busy"] = Field(
-        "always", description="`always`: the ttf clock runs in calendar time; `busy`: only while working."
+        "always",
+        description="`always`: the ttf clock runs in calendar time; `busy`: only while working.",
     )
     policy: Literal["resume", "restart", "scrap"] = Field(
         "resume", description="What happens to the part in process: resume, restart or scrap it."
@@ -95,7 +105,10 @@ class CalendarConfig(Config):
             if not end > start:
                 raise config_error(f"period {i} ends before it starts (expected start < end)", sub=f"work.{i}")
             if start < last:
-                raise config_error(f"period {i} overlaps the one before (expected periods in order)", sub=f"work.{i}")
+                raise config_error(
+                    f"period {i} overlaps the one before (expected periods in order)",
+                    sub=f"work.{i}",
+                )
             if end > self.period:
                 raise config_error(
                     f"period {i} ends after the calendar period {self.period:g} s (expected end <= period)",
@@ -148,7 +161,11 @@ def _fail(server: Server, stop: Stop, crew: simpy.Resource | None, interrupt: bo
 
 
 def _repair(
-    server: Server, stop: Stop, ttr: Distribution | float, crew: simpy.Resource | None, rng_name: str
+    server: Server,
+    stop: Stop,
+    ttr: Distribution | float,
+    crew: simpy.Resource | None,
+    rng_name: str,
 ) -> Generator[simpy.Event, Any, None]:
     """Wait for a crew member (if any), repair, give the server back."""
     sim = server.sim

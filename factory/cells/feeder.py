@@ -82,7 +82,10 @@ class HopperConfig(Config):
     @model_validator(mode="after")
     def _levels(self) -> HopperConfig:
         if self.level is not None and self.level > self.capacity:
-            raise config_error(f"level {self.level} exceeds capacity {self.capacity} (expected <= capacity)", sub="level")
+            raise config_error(
+                f"level {self.level} exceeds capacity {self.capacity} (expected <= capacity)",
+                sub="level",
+            )
         if self.reorder_at >= self.capacity:
             raise config_error(
                 f"reorder_at {self.reorder_at} is not below capacity {self.capacity} (expected < capacity)",
@@ -157,9 +160,7 @@ class BowlFeeder(EquipmentNode):
         jams = self.config.jams
         if jams is not None:
             between = jams.between if jams.between is not None else Exponential(jams.mtbj)  # type: ignore[arg-type]
-            modes.append(
-                FailureModeConfig(name="jam", ttf=between, ttr=jams.clear, clock="busy", crew=jams.crew)
-            )
+            modes.append(FailureModeConfig(name="jam", ttf=between, ttr=jams.clear, clock="busy", crew=jams.crew))
         return modes
 
     def _refill(self) -> Generator[simpy.Event, Any, None]:
@@ -226,4 +227,3 @@ class BowlFeeder(EquipmentNode):
     def close(self, now: float) -> None:
         super().close(now)
         self.track.close(now)
-

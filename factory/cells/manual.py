@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import simpy
 from pydantic import Field
+from simpy.resources.resource import Request
 
 from ..sim.simulation import Simulation
 from ..sim.states import State
@@ -26,6 +27,10 @@ from .queues import Queue
 from .server import Server
 
 __all__ = ["Manual", "ManualConfig", "OperatorPoolConfig"]
+
+
+def _cancel_request(ev: simpy.Event) -> None:
+    cast(Request, ev).cancel()
 
 
 class OperatorPoolConfig(Config):
@@ -79,17 +84,10 @@ class Manual(EquipmentNode):
         while True:
             part = yield from server.acquire(self.queue)
             server.part = part
-            held: list[simpy.Event] = []
-
-            def request() -> simpy.Event:
-                req = pool.request()
-                held[:] = [req]
-                return req
-
-            yield from server.wait_for(request, lambda ev: ev.cancel(), State.STARVED)
+            req = cast(Request, (yield from server.wait_for(pool.request, _cancel_request, State.STARVED)))
             log("start", server.path, part.id, "")
             ok = yield from server.work(part, self._process())
-            pool.release(held[0])
+            pool.release(req)
             if ok:
                 self.apply_quality(part)
                 assert self.router is not None

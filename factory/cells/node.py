@@ -106,7 +106,8 @@ class DowntimeConfig(NodeConfig):
     """Fields of every node that can fail, be maintained or work shifts."""
 
     failures: list[FailureModeConfig] = Field(
-        default_factory=list, description="Failure mode table, or a list of them (see *failure mode*)."
+        default_factory=list,
+        description="Failure mode table, or a list of them (see *failure mode*).",
     )
     maintenance: MaintenanceConfig | None = Field(None, description="Scheduled maintenance (see *maintenance*).")
     calendar: Name | None = Field(None, description="Shift calendar (`[calendars.<name>]`); none = always on.")
@@ -134,7 +135,8 @@ class EquipmentConfig(DowntimeConfig):
 
     servers: PositiveCount = Field(1, description="Parallel servers (identical units of capacity).")
     buffer: Count | None = Field(
-        None, description="Input queue capacity, parts, excluding parts in service; omitted = unbounded."
+        None,
+        description="Input queue capacity, parts, excluding parts in service; omitted = unbounded.",
     )
     to: Route | None = Field(
         None,
@@ -256,7 +258,11 @@ class EquipmentNode(Node):
     config: Any
 
     def __init__(
-        self, sim: Simulation, config: DowntimeConfig, ctx: BuildContext, n_servers: int | None = None
+        self,
+        sim: Simulation,
+        config: DowntimeConfig,
+        ctx: BuildContext,
+        n_servers: int | None = None,
     ) -> None:
         super().__init__(sim, config, ctx)
         n = getattr(config, "servers", 1) if n_servers is None else n_servers
@@ -316,4 +322,3 @@ def register_node_kind(cls: N) -> N:
 def kinds_in(section: str) -> dict[str, type[Node]]:
     """Registered kinds of one section, by kind."""
     return {k: c for (s, k), c in NODE_KINDS.items() if s == section}
-

@@ -193,16 +193,16 @@ class Queue(Inlet):
         if part is None:
             # A producer may be waiting with what is asked (capacity 0, or a full
             # queue of other types): hand it over directly.
-            for p in self.putters:
-                if ptype is None or p.ptype == ptype:
-                    self.putters.remove(p)
-                    self._accept(p.part, p.src)
+            for put in self.putters:
+                if ptype is None or put.ptype == ptype:
+                    self.putters.remove(put)
+                    self._accept(put.part, put.src)
                     if hold:
-                        self._hold_new(p.part)
+                        self._hold_new(put.part)
                     else:
                         self.wait_n += 1
-                    p.succeed()
-                    return p.part
+                    put.succeed()
+                    return put.part
             return None
         if hold:
             self.held += 1
@@ -284,8 +284,7 @@ class TypedQueue(Inlet):
         lane = self.lanes.get(part.type)
         if lane is None:
             raise ModelError(
-                f"{self.path}: part type {part.type!r} cannot be taken here "
-                f"(expected one of: {', '.join(self.lanes)})"
+                f"{self.path}: part type {part.type!r} cannot be taken here (expected one of: {', '.join(self.lanes)})"
             )
         return lane
 

@@ -43,7 +43,9 @@ class PickConfig(Config):
     part: Name = Field(description="Part type to pick.")
     qty: PositiveCount = Field(1, description="How many, one cycle each.")
     from_: Name | None = Field(
-        None, alias="from", description="Node to pick from (magazine, feeder, buffer); default: own input."
+        None,
+        alias="from",
+        description="Node to pick from (magazine, feeder, buffer); default: own input.",
     )
 
 

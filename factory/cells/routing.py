@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import bisect
 import itertools
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -56,14 +56,14 @@ class _Uniform:
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._it = iter(())  # type: ignore[var-annotated]
+        self._it: Iterator[float] = iter(())
 
     def __call__(self) -> float:
         try:
-            return next(self._it)  # type: ignore[no-any-return]
+            return next(self._it)
         except StopIteration:
             self._it = iter(self._rng.random(512).tolist())
-            return next(self._it)  # type: ignore[no-any-return]
+            return next(self._it)
 
 
 class _ByPart:

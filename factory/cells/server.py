@@ -19,7 +19,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import simpy
 from simpy import Interrupt
@@ -243,19 +243,22 @@ class Server:
             ev = queue.get(ptype)
             self.phase = Phase.GET
             try:
-                part = yield ev
+                got = yield ev
                 self.phase = Phase.IDLE
-                return part  # type: ignore[no-any-return]
+                return cast(Part, got)
             except Interrupt:
                 self.clear_interrupt()
                 if ev.triggered:
-                    return ev.value  # type: ignore[no-any-return]
+                    return cast(Part, ev.value)
                 queue.cancel_get(ev)
 
     def wait_for(
         self, make: Callable[[], simpy.Event], cancel: Callable[[simpy.Event], Any], activity: State
-    ) -> Generator[simpy.Event, Any, Any]:
-        """Wait for the event ``make()`` returns, in ``activity``; renewed after stops."""
+    ) -> Generator[simpy.Event, Any, simpy.Event]:
+        """Wait for the event ``make()`` returns, in ``activity``; renewed after stops.
+
+        Returns the event that fired (its ``value`` is what it carried).
+        """
         self._begin_deferred()
         while True:
             if self.stopped:
@@ -263,16 +266,16 @@ class Server:
             self.set_activity(activity)
             ev = make()
             if ev.triggered:
-                return ev.value
+                return ev
             self.phase = Phase.OTHER
             try:
-                value = yield ev
+                yield ev
                 self.phase = Phase.IDLE
-                return value
+                return ev
             except Interrupt:
                 self.clear_interrupt()
                 if ev.triggered:
-                    return ev.value
+                    return ev
                 cancel(ev)
 
     def work(

@@ -62,7 +62,8 @@ class SourceConfig(NodeConfig):
     schedule: list[ScheduleEntry] | None = Field(None, description="Arrival schedule instead of `interarrival`.")
     period: PositiveSeconds | None = Field(None, description="Repeat the schedule every `period` seconds.")
     first: Seconds | None = Field(
-        None, description="Time of the first arrival, seconds (default: one interarrival time after 0)."
+        None,
+        description="Time of the first arrival, seconds (default: one interarrival time after 0).",
     )
     batch: PositiveCount = Field(1, description="Parts created at each arrival.")
     limit: PositiveCount | None = Field(None, description="Stop after creating this many parts.")

@@ -61,7 +61,13 @@ class Vision(EquipmentNode):
         self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
         self._rng = sim.stream(f"{self.path}/inspection")
         self._reject: Node | None = None
-        self.outcomes = {"passed": 0, "unrecognised": 0, "detected": 0, "escaped": 0, "false_reject": 0}
+        self.outcomes = {
+            "passed": 0,
+            "unrecognised": 0,
+            "detected": 0,
+            "escaped": 0,
+            "false_reject": 0,
+        }
 
     def connect(self, nodes: Mapping[str, Node]) -> None:
         super().connect(nodes)

@@ -128,7 +128,7 @@ def station_table(raw: pd.DataFrame, span_s: float) -> pd.DataFrame:
 
     def share(*states: str) -> pd.Series:
         total = sum(df[f"{s}_s"].astype(float) for s in states)
-        return total / obs  # type: ignore[no-any-return]
+        return total / obs
 
     out["utilization"] = share("productive")
     out["setup_share"] = share("setup")

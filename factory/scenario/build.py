@@ -39,7 +39,9 @@ def build(scenario: Scenario, sim: Simulation) -> Model:
         crews=crews,
         calendars=scenario.calendars,
         extras={
-            "operators": {name: simpy.Resource(sim.env, capacity=p.size) for name, p in sorted(scenario.operators.items())},
+            "operators": {
+                name: simpy.Resource(sim.env, capacity=p.size) for name, p in sorted(scenario.operators.items())
+            },
             "operator_configs": scenario.operators,
         },
     )

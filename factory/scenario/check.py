@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any, cast
 
 import networkx as nx
 
@@ -47,7 +48,14 @@ def _route_targets(spec: RouteSpec) -> list[tuple[Key, str]]:
 def check(scn: Scenario) -> list[Problem]:
     """Every problem found, in document order within each check."""
     problems: list[Problem] = []
-    for check_fn in (_check_presence, _check_names, _check_references, _check_routes, _check_flow, _check_types):
+    for check_fn in (
+        _check_presence,
+        _check_names,
+        _check_references,
+        _check_routes,
+        _check_flow,
+        _check_types,
+    ):
         problems.extend(check_fn(scn))
         if problems:
             break  # later checks assume the earlier ones passed
@@ -56,7 +64,12 @@ def check(scn: Scenario) -> list[Problem]:
 
 def _check_presence(scn: Scenario) -> Iterator[Problem]:
     if not any(cfg.creates() for _, _, cfg in _nodes(scn)):
-        yield Problem(None, None, ("sources",), "no sources (expected at least one [[sources]] table or a bowl feeder)")
+        yield Problem(
+            None,
+            None,
+            ("sources",),
+            "no sources (expected at least one [[sources]] table or a bowl feeder)",
+        )
     if not scn.sinks:
         yield Problem(None, None, ("sinks",), "no sinks (expected at least one [[sinks]] table)")
     if scn.meta.warmup >= scn.meta.until:
@@ -74,35 +87,61 @@ def _check_names(scn: Scenario) -> Iterator[Problem]:
     for section, i, cfg in _nodes(scn):
         if cfg.name in seen:
             s0, i0 = seen[cfg.name]
-            yield Problem(section, i, ("name",), f"duplicate name {cfg.name!r} (already used by {s0}[{i0}]; expected unique names)")
+            yield Problem(
+                section,
+                i,
+                ("name",),
+                f"duplicate name {cfg.name!r} (already used by {s0}[{i0}]; expected unique names)",
+            )
         else:
             seen[cfg.name] = (section, i)
 
 
 def _check_references(scn: Scenario) -> Iterator[Problem]:
-    tables = {"crew": scn.crews, "calendar": scn.calendars, "operators": scn.operators}
-    headers = {"crew": "[crews.<name>]", "calendar": "[calendars.<name>]", "operators": "[operators.<name>]"}
+    tables: dict[str, dict[str, Any]] = {"crew": scn.crews, "calendar": scn.calendars, "operators": scn.operators}
+    headers = {
+        "crew": "[crews.<name>]",
+        "calendar": "[calendars.<name>]",
+        "operators": "[operators.<name>]",
+    }
     by_name = {cfg.name: cfg for _, _, cfg in _nodes(scn)}
     for section, i, cfg in _nodes(scn):
         for key, kind, name in cfg.references():
             if kind == "pick":
                 target = by_name.get(name)
                 if target is None:
-                    yield Problem(section, i, key, f"unknown node {name!r} (expected a buffer, magazine or bowl feeder)")
+                    yield Problem(
+                        section,
+                        i,
+                        key,
+                        f"unknown node {name!r} (expected a buffer, magazine or bowl feeder)",
+                    )
                 elif not target.is_pick_store():
                     yield Problem(
-                        section, i, key,
+                        section,
+                        i,
+                        key,
                         f"cannot pick from {name!r} (expected a buffer, magazine or bowl feeder without `to`)",
                     )
                 continue
             known = tables[kind]
             if name not in known:
                 listed = ", ".join(sorted(known)) or "none defined"
-                yield Problem(section, i, key, f"unknown {kind} {name!r} (expected one of {headers[kind]}: {listed})")
+                yield Problem(
+                    section,
+                    i,
+                    key,
+                    f"unknown {kind} {name!r} (expected one of {headers[kind]}: {listed})",
+                )
     for pool, pcfg in scn.operators.items():
         if pcfg.calendar is not None and pcfg.calendar not in scn.calendars:
             listed = ", ".join(sorted(scn.calendars)) or "none defined"
-            yield Problem(None, None, ("operators", pool, "calendar"), f"unknown calendar {pcfg.calendar!r} (expected one of: {listed})")
+            yield Problem(
+                None,
+                None,
+                ("operators", pool, "calendar"),
+                f"unknown calendar {pcfg.calendar!r} (expected one of: {listed})",
+            )
 
 
 def _check_routes(scn: Scenario) -> Iterator[Problem]:
@@ -110,16 +149,37 @@ def _check_routes(scn: Scenario) -> Iterator[Problem]:
     for section, i, cfg in _nodes(scn):
         specs = cfg.route_specs()
         if cfg.needs_route() and "to" not in specs:
-            yield Problem(section, i, ("to",), "missing (expected where finished parts go: a node name or a routing table)")
+            yield Problem(
+                section,
+                i,
+                ("to",),
+                "missing (expected where finished parts go: a node name or a routing table)",
+            )
         for key, spec in specs.items():
             for sub, target in _route_targets(spec):
                 node = by_name.get(target)
                 if node is None:
-                    yield Problem(section, i, (key, *sub), f"unknown node {target!r} (expected a source, station or sink name)")
+                    yield Problem(
+                        section,
+                        i,
+                        (key, *sub),
+                        f"unknown node {target!r} (expected a source, station or sink name)",
+                    )
                 elif not node.takes_parts():
-                    yield Problem(section, i, (key, *sub), f"{target!r} takes no parts (it is a {node.kind}; expected a station or sink)")  # type: ignore[attr-defined]
+                    kind = getattr(node, "kind", "node")
+                    yield Problem(
+                        section,
+                        i,
+                        (key, *sub),
+                        f"{target!r} takes no parts (it is a {kind}; expected a station or sink)",
+                    )
                 elif target == cfg.name:
-                    yield Problem(section, i, (key, *sub), f"{target!r} routes to itself (expected another node)")
+                    yield Problem(
+                        section,
+                        i,
+                        (key, *sub),
+                        f"{target!r} routes to itself (expected another node)",
+                    )
 
 
 def flow_graph(scn: Scenario) -> nx.DiGraph:
@@ -159,9 +219,10 @@ def _check_flow(scn: Scenario) -> Iterator[Problem]:
     # leave (a cycle without exit, or a dead end), not the nodes that feed it.
     cond = nx.condensation(g.subgraph(dead))
     stuck = [c for c in cond.nodes if cond.out_degree(c) == 0]
-    members = min((sorted(cond.nodes[c]["members"], key=order) for c in stuck), key=lambda m: order(m[0]))
+    groups = [sorted(cast(set[str], cond.nodes[c]["members"]), key=order) for c in stuck]
+    members = min(groups, key=lambda m: order(m[0]))
     first = members[0]
-    section, i, cfg = index[first]
+    section, i, _ = index[first]
     if len(members) > 1:
         cycle = nx.find_cycle(g.subgraph(members), source=first)
         names = [u for u, _ in cycle] + [cycle[0][0]]
@@ -196,13 +257,20 @@ def _check_types(scn: Scenario) -> Iterator[Problem]:
                 mapped = {p for p, _ in spec.by_part}
                 for ptype in sorted(out):
                     if ptype not in mapped and "*" not in mapped:
-                        yield Problem(section, i, (key, "by_part"), f"no route for part type {ptype!r} (expected it or \"*\" in by_part)")
+                        yield Problem(
+                            section,
+                            i,
+                            (key, "by_part"),
+                            f'no route for part type {ptype!r} (expected it or "*" in by_part)',
+                        )
             for ptype, target in _deliveries(spec, out):
                 tcfg = nodes[target][2]
                 accepted = tcfg.accepted_types()
                 if accepted is not None and ptype not in accepted:
                     yield Problem(
-                        section, i, (key,),
+                        section,
+                        i,
+                        (key,),
                         f"sends {ptype!r} parts to {target!r}, which takes only {', '.join(sorted(accepted))} "
                         "(expected a matching bom or picks)",
                     )
@@ -212,11 +280,21 @@ def _check_types(scn: Scenario) -> Iterator[Problem]:
         if accepted is not None and bom is not None:
             for ptype in bom:
                 if ptype not in arriving[name]:
-                    yield Problem(section, i, ("bom", ptype), f"no {ptype!r} parts ever reach {name!r} (expected a route that brings them)")
+                    yield Problem(
+                        section,
+                        i,
+                        ("bom", ptype),
+                        f"no {ptype!r} parts ever reach {name!r} (expected a route that brings them)",
+                    )
         for k, pick in enumerate(getattr(cfg, "picks", []) or []):
             store = pick.from_ or name
             if pick.part not in arriving.get(store, set()):
-                yield Problem(section, i, ("picks", k, "part"), f"no {pick.part!r} parts ever reach {store!r} (expected a route that brings them)")
+                yield Problem(
+                    section,
+                    i,
+                    ("picks", k, "part"),
+                    f"no {pick.part!r} parts ever reach {store!r} (expected a route that brings them)",
+                )
 
 
 def _deliveries(spec: RouteSpec, types: set[str]) -> Iterator[tuple[str, str]]:

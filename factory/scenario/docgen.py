@@ -176,7 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     ok = update_file(args.file, check=args.check)
     if args.check and not ok:
-        sys.stderr.write(f"{args.file}: key reference is out of date; run python -m factory.scenario.docgen {args.file}\n")
+        sys.stderr.write(
+            f"{args.file}: key reference is out of date; run python -m factory.scenario.docgen {args.file}\n"
+        )
         return 1
     return 0
 

@@ -55,7 +55,10 @@ def _format(value: Any, i: int, path: tuple[str | int, ...]) -> Any:
         try:
             return value.format(i=i)
         except (KeyError, ValueError, IndexError) as exc:
-            raise ExpandError(path, f"cannot format {value!r} with the index (expected placeholders like {{i}} or {{i:02d}}): {exc}") from None
+            raise ExpandError(
+                path,
+                f"cannot format {value!r} with the index (expected placeholders like {{i}} or {{i:02d}}): {exc}",
+            ) from None
     if isinstance(value, dict):
         return {k: _format(v, i, (*path, k)) for k, v in value.items()}
     if isinstance(value, list):
@@ -71,7 +74,10 @@ def _show(value: Any) -> str:
 
 def _repeat_spec(value: Any, path: tuple[str | int, ...]) -> tuple[int, int, bool]:
     if isinstance(value, bool) or not isinstance(value, int | dict):
-        raise ExpandError(path, f"got {_show(value)} (expected a count or {{ count = N, start = 1, chain = false }})")
+        raise ExpandError(
+            path,
+            f"got {_show(value)} (expected a count or {{ count = N, start = 1, chain = false }})",
+        )
     if isinstance(value, int):
         count, start, chain = value, 1, False
     else:
@@ -103,7 +109,10 @@ def expand(raw: dict[str, Any]) -> tuple[dict[str, Any], dict[tuple[str, int], O
             raise ExpandError(("templates", tname), "expected a table")
         for bad in ("name", "template", "repeat"):
             if bad in table:
-                raise ExpandError(("templates", tname, bad), f"a template cannot set {bad!r} (expected shared keys only)")
+                raise ExpandError(
+                    ("templates", tname, bad),
+                    f"a template cannot set {bad!r} (expected shared keys only)",
+                )
     origins: dict[tuple[str, int], Origin] = {}
     for section in NODE_SECTIONS:
         tables = doc.get(section)
@@ -123,7 +132,10 @@ def expand(raw: dict[str, Any]) -> tuple[dict[str, Any], dict[tuple[str, int], O
             if tname is not None:
                 if not isinstance(tname, str) or tname not in templates:
                     known = ", ".join(sorted(templates)) or "none defined"
-                    raise ExpandError((section, index, "template"), f"unknown template {tname!r} (expected one of: {known})")
+                    raise ExpandError(
+                        (section, index, "template"),
+                        f"unknown template {tname!r} (expected one of: {known})",
+                    )
                 base = copy.deepcopy(templates[tname])
                 tkeys = frozenset(k for k in base if k not in table)
                 merged = {**base, **table}

@@ -14,6 +14,7 @@ that is not valid TOML is taken as a string (``5h``).
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 import tomllib
 from collections.abc import Iterable, Sequence
@@ -35,7 +36,7 @@ _AT_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 _HEADER = re.compile(r"^\s*\[\[?\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
 
 
-def load(path: str | FsPath, overrides: Sequence[str] = ()) -> Scenario:
+def load(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Scenario:
     """Load and validate the scenario file ``path``.
 
     Raises:
@@ -59,9 +60,7 @@ def load(path: str | FsPath, overrides: Sequence[str] = ()) -> Scenario:
     return loads(text, name, overrides, sha256=hashlib.sha256(data).hexdigest())
 
 
-def loads(
-    text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, sha256: str | None = None
-) -> Scenario:
+def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, sha256: str | None = None) -> Scenario:
     """Load and validate a scenario from TOML ``text`` (``path`` names it in errors)."""
     try:
         raw = tomllib.loads(text)
@@ -148,7 +147,12 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str]) -> list[Path]
                     node = node[idx]
                 continue
             if not isinstance(node, dict):
-                raise ScenarioError("--set", 0, format_path(tuple(segments)), f"{format_path(tuple(concrete))} is not a table")
+                raise ScenarioError(
+                    "--set",
+                    0,
+                    format_path(tuple(segments)),
+                    f"{format_path(tuple(concrete))} is not a table",
+                )
             key = str(seg)
             concrete.append(key)
             if last:
@@ -165,7 +169,12 @@ def _select(items: list[Any], seg: str | int, where: list[str | int]) -> int:
     if isinstance(seg, int) or (isinstance(seg, str) and seg.isdigit()):
         idx = int(seg)
         if not 0 <= idx < len(items):
-            raise ScenarioError("--set", 0, format_path(tuple(where)), f"index {idx} out of range (expected 0..{len(items) - 1})")
+            raise ScenarioError(
+                "--set",
+                0,
+                format_path(tuple(where)),
+                f"index {idx} out of range (expected 0..{len(items) - 1})",
+            )
         return idx
     for i, item in enumerate(items):
         if isinstance(item, dict) and item.get("name") == seg:
@@ -185,9 +194,17 @@ def _toml_error(text: str, path: str, message: str) -> ScenarioError:
     if opened is not None and opened < line:
         # an array or inline table that never closed: point at where it opened
         return ScenarioError(
-            path, opened, _table_at(text, opened), f"malformed TOML: unclosed bracket opened here ({what}) (expected ']' or '}}')"
+            path,
+            opened,
+            _table_at(text, opened),
+            f"malformed TOML: unclosed bracket opened here ({what}) (expected ']' or '}}')",
         )
-    return ScenarioError(path, line, _table_at(text, line), f"malformed TOML: {what} at column {col} (expected valid TOML)")
+    return ScenarioError(
+        path,
+        line,
+        _table_at(text, line),
+        f"malformed TOML: {what} at column {col} (expected valid TOML)",
+    )
 
 
 def _table_at(text: str, line: int) -> str:
@@ -313,7 +330,7 @@ def _walk(doc: Any, loc: Sequence[str | int]) -> Path:
     out: list[str | int] = []
     node = doc
     for part in loc:
-        if isinstance(node, dict) and part in node:
+        if isinstance(node, dict) and part in node:  # noqa: SIM114 - separate branches type-check the index
             out.append(part)
             node = node[part]
         elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
@@ -350,7 +367,12 @@ def _message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
     if kind.startswith(("float_", "int_")):
         return f"got {got} (expected a number)", []
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
+        op = {
+            "greater_than": ">",
+            "greater_than_equal": ">=",
+            "less_than": "<",
+            "less_than_equal": "<=",
+        }[kind]
         bound = next(iter(ctx.values())) if ctx else "?"
         return f"got {got} (expected a value {op} {bound})", []
     if kind == "string_type":

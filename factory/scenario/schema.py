@@ -58,10 +58,12 @@ class ResultsConfig(Config):
     doc_title = "results"
 
     interval: PositiveSeconds | None = Field(
-        None, description="Length of a time-series interval, seconds (default: 1h, or until/24 if shorter)."
+        None,
+        description="Length of a time-series interval, seconds (default: 1h, or until/24 if shorter).",
     )
     events: Literal["none", "summary", "full"] = Field(
-        "summary", description="Events kept in the results (`--events` overrides); the digest always covers all."
+        "summary",
+        description="Events kept in the results (`--events` overrides); the digest always covers all.",
     )
 
 
@@ -84,18 +86,16 @@ def _section_type(section: str) -> Any:
 @lru_cache(maxsize=1)
 def scenario_model() -> type[BaseModel]:
     """The pydantic model of a whole (expanded) scenario document."""
-    return create_model(  # type: ignore[no-any-return, call-overload]
-        "ScenarioDocument",
-        __base__=Config,
-        scenario=(ScenarioMeta, ...),
-        results=(ResultsConfig, Field(default_factory=ResultsConfig)),
-        sources=(list[_section_type("sources")], Field(default_factory=list)),
-        stations=(list[_section_type("stations")], Field(default_factory=list)),
-        sinks=(list[_section_type("sinks")], Field(default_factory=list)),
-        crews=(dict[Name, CrewConfig], Field(default_factory=dict)),
-        calendars=(dict[Name, CalendarConfig], Field(default_factory=dict)),
-        operators=(dict[Name, OperatorPoolConfig], Field(default_factory=dict)),
-    )
+    fields: dict[str, Any] = {
+        "scenario": (ScenarioMeta, ...),
+        "results": (ResultsConfig, Field(default_factory=ResultsConfig)),
+        "crews": (dict[Name, CrewConfig], Field(default_factory=dict)),
+        "calendars": (dict[Name, CalendarConfig], Field(default_factory=dict)),
+        "operators": (dict[Name, OperatorPoolConfig], Field(default_factory=dict)),
+    }
+    for section in ("sources", "stations", "sinks"):
+        fields[section] = (list[_section_type(section)], Field(default_factory=list))  # type: ignore[misc]
+    return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
 @dataclass(frozen=True)

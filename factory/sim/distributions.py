@@ -336,7 +336,8 @@ class Triangular(Distribution):
             raise DistributionError("high", f"got {self.high!r} (expected a value > low = {self.low!r})")
         if not self.low <= self.mode <= self.high:
             raise DistributionError(
-                "mode", f"got {self.mode!r} (expected low <= mode <= high, {self.low!r}..{self.high!r})"
+                "mode",
+                f"got {self.mode!r} (expected low <= mode <= high, {self.low!r}..{self.high!r})",
             )
 
     @property
@@ -464,7 +465,7 @@ def _numbers(param: str, value: object, time: bool) -> tuple[float, ...]:
     return tuple(_number(param, v, time) for v in value)
 
 
-def distribution_from_spec(spec: Mapping[str, Any], *, time: bool = True) -> Distribution:
+def distribution_from_spec(spec: Mapping[str, Any] | str | float, *, time: bool = True) -> Distribution:
     """Build a distribution from a scenario table such as ``{dist="exponential", mean="5m"}``.
 
     With ``time=True`` the time-valued parameters accept duration strings and
@@ -486,9 +487,7 @@ def distribution_from_spec(spec: Mapping[str, Any], *, time: bool = True) -> Dis
     allowed = (*cls.time_params, *cls.plain_params)
     for key in spec:
         if key != "dist" and key not in allowed:
-            raise DistributionError(
-                str(key), f"unknown parameter of {kind!r} (expected: {', '.join(allowed)})"
-            )
+            raise DistributionError(str(key), f"unknown parameter of {kind!r} (expected: {', '.join(allowed)})")
     kwargs: dict[str, Any] = {}
     names = _ARG_NAMES.get(kind, {})
     for param in allowed:
@@ -508,5 +507,5 @@ def distribution_from_spec(spec: Mapping[str, Any], *, time: bool = True) -> Dis
         raw = spec.get(exc.param)
         if isinstance(raw, str) and exc.message.startswith("got ") and " (" in exc.message:
             # show the value as written ("-5s"), not as parsed (-5.0)
-            raise DistributionError(exc.param, f"got {raw!r}{exc.message[exc.message.index(' ('):]}") from None
+            raise DistributionError(exc.param, f"got {raw!r}{exc.message[exc.message.index(' (') :]}") from None
         raise

@@ -22,7 +22,17 @@ class Part:
         attrs: free-form attributes (order number, variant, ...).
     """
 
-    __slots__ = ("attrs", "components", "created", "defective", "entered", "id", "origin", "queued_at", "type")
+    __slots__ = (
+        "attrs",
+        "components",
+        "created",
+        "defective",
+        "entered",
+        "id",
+        "origin",
+        "queued_at",
+        "type",
+    )
 
     def __init__(self, pid: int, ptype: str, origin: str, created: float) -> None:
         self.id = pid

@@ -116,7 +116,12 @@ class Recorder:
         self.n_out = 0
         self.equipment: list[tuple[str, list[Any]]] = []
         self.series: dict[str, list[Any]] = {
-            "time_s": [], "interval_s": [], "entity": [], "metric": [], "value": [], "state": []
+            "time_s": [],
+            "interval_s": [],
+            "entity": [],
+            "metric": [],
+            "value": [],
+            "state": [],
         }
         self._last_sample: tuple[float, float, int, int] = (0.0, 0.0, 0, 0)
         self._last_acc: dict[str, list[float]] = {}

@@ -8,7 +8,8 @@ import pytest
 
 
 def test_assembly_consumes_the_bill_of_materials(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "bases"
 part = "base"
@@ -30,7 +31,9 @@ process = "5s"
 to = "out"
 [[sinks]]
 name = "out"
-""", until="1000s")
+""",
+        until="1000s",
+    )
     p = res.parts
     out = p[p["fate"] == "out"]
     assert set(out["type"]) == {"unit"}
@@ -48,7 +51,8 @@ name = "out"
 def test_robot_cycle_per_pick_and_sequence(run_toml) -> None:
     # a unit = housing (magazine) + 2 screws (bowl) + cover (magazine), 3 s per pick-and-place,
     # then 2 s of fastening: 14 s per unit when nothing is short
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "kits"
 part = ["housing", "cover"]
@@ -76,7 +80,9 @@ output = "product"
 to = "out"
 [[sinks]]
 name = "out"
-""", until="1400.5s")
+""",
+        until="1400.5s",
+    )
     assert res.kpis["parts_out"] == 100
     assert res.stations.loc["robot", "utilization"] == pytest.approx(1.0, abs=1e-3)
     p = res.parts
@@ -87,7 +93,8 @@ name = "out"
 
 def test_gripper_drops_are_scrapped_and_repicked(run_toml) -> None:
     drop = 0.05
-    res = run_toml(f"""
+    res = run_toml(
+        f"""
 [[sources]]
 name = "in"
 part = "p"
@@ -102,7 +109,11 @@ gripper = {{ drop = {drop} }}
 to = "out"
 [[sinks]]
 name = "out"
-""", until="20000s", seed=11, events="summary")
+""",
+        until="20000s",
+        seed=11,
+        events="summary",
+    )
     picks = res.kpis["parts_out"] + res.kpis["parts_scrapped"]
     assert picks == pytest.approx(20000, abs=1)
     sd = math.sqrt(picks * drop * (1 - drop))
@@ -113,7 +124,8 @@ name = "out"
 
 def test_misgrips_cost_extra_cycles(run_toml) -> None:
     m = 0.2
-    res = run_toml(f"""
+    res = run_toml(
+        f"""
 [[sources]]
 name = "in"
 part = "p"
@@ -128,7 +140,11 @@ gripper = {{ misgrip = {m} }}
 to = "out"
 [[sinks]]
 name = "out"
-""", until="20000s", seed=12, events="none")
+""",
+        until="20000s",
+        seed=12,
+        events="none",
+    )
     # cycles per part are geometric with mean 1 / (1 - m)
     n = res.kpis["parts_out"]
     expected = 20000 * (1 - m)

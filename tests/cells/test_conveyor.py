@@ -81,13 +81,18 @@ def test_a_blocked_end_fills_an_accumulating_belt_only(run_toml, accumulating: b
     # parts placed at 2.3, 4.3, 6.3, 8.3 and 10.3 on it; the last is one pitch from
     # the entrance, so one more fits (at 12.3 s), and then no pitch ever frees up.
     res = run_toml(
-        conveyor_line(accumulating, "1000s", 'interarrival = "2s"\nfirst = "0.3s"', length=9.0), until="200s"
+        conveyor_line(accumulating, "1000s", 'interarrival = "2s"\nfirst = "0.3s"', length=9.0),
+        until="200s",
     )
     assert res.kpis["wip_end"] == 1 + on_belt
 
 
 def test_saturated_belt_carries_one_part_per_pitch_time(run_toml) -> None:
-    res = run_toml(conveyor_line(True, "0.5s", 'interarrival = "1e-6s"\nfirst = "0s"'), until="1000.5s", warmup="100.5s")
+    res = run_toml(
+        conveyor_line(True, "0.5s", 'interarrival = "1e-6s"\nfirst = "0s"'),
+        until="1000.5s",
+        warmup="100.5s",
+    )
     # speed / pitch = 1 part/s
     assert res.kpis["throughput_per_hour"] == pytest.approx(3600.0, rel=1e-3)
     assert res.stations.loc["belt", "mean_queue_len"] == pytest.approx(10.0, abs=0.05)

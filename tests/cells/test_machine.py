@@ -65,7 +65,9 @@ name = "out"
 
 
 def test_parallel_servers(run_toml) -> None:
-    res = run_toml(SATURATED + """
+    res = run_toml(
+        SATURATED
+        + """
 [[stations]]
 name = "m1"
 servers = 3
@@ -74,14 +76,17 @@ buffer = 0
 to = "out"
 [[sinks]]
 name = "out"
-""", until="300.5s")
+""",
+        until="300.5s",
+    )
     assert len(exits(res)) == 300
     assert res.stations.loc["m1", "utilization"] == pytest.approx(1.0, abs=1e-2)
 
 
 def test_setup_when_the_part_type_changes(run_toml) -> None:
     # types alternate a, a, b, b, ...: a 5 s setup before every second part
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = ["a", "a", "b", "b"]
@@ -95,7 +100,9 @@ buffer = 0
 to = "out"
 [[sinks]]
 name = "out"
-""", until="100s")
+""",
+        until="100s",
+    )
     # parts finish at 2, 4, (setup 4..9) 11, 13, (setup) 20, 22, ...
     assert exits(res)[:6] == pytest.approx([2.0, 4.0, 11.0, 13.0, 20.0, 22.0], abs=1e-5)
     assert res.stations.loc["m1", "setup_share"] == pytest.approx(50 / 100, abs=0.06)
@@ -145,7 +152,8 @@ def test_failure_policies(run_toml, policy: str, expected: list[float]) -> None:
 def test_busy_clock_counts_only_working_time(run_toml) -> None:
     # arrivals every 20 s, 10 s of work each: busy 10 s of every 20. A 14 s busy-time
     # ttf expires 4 s into the second part (t = 24), not at t = 14.
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = "p"
@@ -159,7 +167,9 @@ to = "out"
 failures = { ttf = "14s", ttr = "5s", clock = "busy" }
 [[sinks]]
 name = "out"
-""", until="100s")
+""",
+        until="100s",
+    )
     fails = [t for t, _ in events(res, "fail", "cells/m1/0")]
     # part 1: 20-24, down 24-29, 29-35; the clock restarts at 29 with 14 s:
     # 6 s (29-35) + 8 s of part 2 (40-48) -> fails at 48, down 48-53, ends 55;
@@ -169,7 +179,8 @@ name = "out"
 
 
 def test_shared_repair_crew_makes_the_second_machine_wait(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [crews.maint]
 size = 1
 [[sources]]
@@ -191,7 +202,9 @@ to = "out"
 failures = { ttf = "100s", ttr = "10s", crew = "maint" }
 [[sinks]]
 name = "out"
-""", until="150s")
+""",
+        until="150s",
+    )
     st = res.stations
     # both fail at 100; m1 repaired 100-110; m2 waits 100-110, repaired 110-120
     assert st.loc["m1", "down_repair_share"] == pytest.approx(10 / 150)
@@ -202,7 +215,8 @@ name = "out"
 
 
 def test_without_a_crew_repairs_start_at_once(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = "p"
@@ -222,13 +236,16 @@ to = "out"
 failures = { ttf = "100s", ttr = "10s" }
 [[sinks]]
 name = "out"
-""", until="150s")
+""",
+        until="150s",
+    )
     assert [t for t, _ in events(res, "repair")] == [110.0, 110.0]
 
 
 def test_maintenance_waits_for_the_operation_in_hand(run_toml) -> None:
     # maintenance due at 25 s while a part runs 20-30: it starts at 30 and lasts 7 s
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = "p"
@@ -243,7 +260,9 @@ to = "out"
 maintenance = { every = "100s", first = "25s", duration = "7s" }
 [[sinks]]
 name = "out"
-""", until="100s")
+""",
+        until="100s",
+    )
     m = events(res, "maintenance", "cells/m1/0")
     assert m[:2] == [(30.0, "start"), (37.0, "end")]
     assert exits(res)[:4] == pytest.approx([10.0, 20.0, 30.0, 47.0])
@@ -252,7 +271,8 @@ name = "out"
 
 def test_shifts_pause_work_and_resume_it(run_toml) -> None:
     # works 0-8h of each day; a 3 h job started at 6 h pauses at 8 h and resumes next day
-    res = run_toml("""
+    res = run_toml(
+        """
 [calendars.day]
 work = [["0h", "8h"]]
 [[sources]]
@@ -269,7 +289,9 @@ calendar = "day"
 to = "out"
 [[sinks]]
 name = "out"
-""", until="55h")
+""",
+        until="55h",
+    )
     h = 3600.0
     # 0-3, 3-6, 6-8 + 24-25 -> 25h, 25-28, 28-31, 31-32 + 48-50 -> 50h, 50-53
     assert exits(res) == pytest.approx([3 * h, 6 * h, 25 * h, 28 * h, 31 * h, 50 * h, 53 * h])
@@ -278,7 +300,10 @@ name = "out"
 
 
 def test_injected_breakdown_uses_the_same_mechanism(scenario) -> None:
-    scn = scenario(LINE.replace('failures = {{ ttf = "14s", ttr = "5s", policy = "{policy}" }}\n', ""), until="200s")
+    scn = scenario(
+        LINE.replace('failures = {{ ttf = "14s", ttr = "5s", policy = "{policy}" }}\n', ""),
+        until="200s",
+    )
     sim = factory.Simulation(0, events="full")
     model = factory.build(scn, sim)
     server = model.node("m1").servers[0]
@@ -297,7 +322,8 @@ def test_injected_breakdown_uses_the_same_mechanism(scenario) -> None:
 
 
 def test_states_sum_to_one_for_every_station(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [crews.c]
 size = 1
 [calendars.shift]
@@ -326,9 +352,19 @@ to = "out"
 failures = { ttf = { dist = "exponential", mean = "3h" }, ttr = { dist = "exponential", mean = "20m" }, crew = "c", policy = "scrap" }
 [[sinks]]
 name = "out"
-""", until="5d", warmup="12h")
-    cols = ["utilization", "setup_share", "starved_share", "blocked_share", "down_share",
-            "scheduled_down_share", "off_shift_share"]
+""",
+        until="5d",
+        warmup="12h",
+    )
+    cols = [
+        "utilization",
+        "setup_share",
+        "starved_share",
+        "blocked_share",
+        "down_share",
+        "scheduled_down_share",
+        "off_shift_share",
+    ]
     for name in ("m1", "m2"):
         row = res.stations.loc[name, cols]
         assert float(row.sum()) == pytest.approx(1.0, abs=1e-9)

@@ -14,7 +14,8 @@ def binom_ok(count: int, n: int, p: float) -> bool:
 
 def test_vision_outcome_probabilities(run_toml) -> None:
     d, r, m, f = 0.1, 0.95, 0.2, 0.05
-    res = run_toml(f"""
+    res = run_toml(
+        f"""
 [[sources]]
 name = "in"
 part = "p"
@@ -38,9 +39,23 @@ to = "out"
 name = "out"
 [[sinks]]
 name = "rework"
-""", until="20000s", seed=4, events="none")
+""",
+        until="20000s",
+        seed=4,
+        events="none",
+    )
     row = res.stations.loc["cam"]
-    n = int(row[["inspect_passed", "inspect_unrecognised", "inspect_detected", "inspect_escaped", "inspect_false_reject"]].sum())
+    n = int(
+        row[
+            [
+                "inspect_passed",
+                "inspect_unrecognised",
+                "inspect_detected",
+                "inspect_escaped",
+                "inspect_false_reject",
+            ]
+        ].sum()
+    )
     assert n == row["parts_in"] or abs(n - row["parts_in"]) <= 1
     assert binom_ok(int(row["inspect_unrecognised"]), n, 1 - r)
     assert binom_ok(int(row["inspect_detected"]), n, r * d * (1 - m))
@@ -53,7 +68,8 @@ name = "rework"
 
 
 def test_vision_without_reject_route_scraps(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = "p"
@@ -67,7 +83,10 @@ recognition = 0.5
 to = "out"
 [[sinks]]
 name = "out"
-""", until="4000s", seed=2)
+""",
+        until="4000s",
+        seed=2,
+    )
     assert binom_ok(res.kpis["parts_scrapped"], 4000, 0.5)
     reasons = set(res.events.loc[res.events["kind"] == "scrap", "info"])
     assert reasons == {"rejected:unrecognised"}
@@ -77,7 +96,8 @@ name = "out"
 def test_manual_stations_share_one_operator_pool(run_toml, operators: int, per_hour: int) -> None:
     # a manual station with two workplaces of 10 s each, fed without limit; with one
     # operator only one workplace works at a time
-    res = run_toml(f"""
+    res = run_toml(
+        f"""
 [operators.crew]
 size = {operators}
 [[sources]]
@@ -95,12 +115,18 @@ buffer = 0
 to = "out"
 [[sinks]]
 name = "out"
-""", until="10h", warmup="1h", seed=1, events="none")
+""",
+        until="10h",
+        warmup="1h",
+        seed=1,
+        events="none",
+    )
     assert res.kpis["throughput_per_hour"] == pytest.approx(per_hour, rel=0.01)
 
 
 def test_operator_pool_calendar_puts_its_stations_off_shift(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [calendars.day]
 work = [["8h", "16h"]]
 [operators.crew]
@@ -120,14 +146,18 @@ buffer = 0
 to = "out"
 [[sinks]]
 name = "out"
-""", until="2d", events="none")
+""",
+        until="2d",
+        events="none",
+    )
     assert res.stations.loc["a", "off_shift_share"] == pytest.approx(2 / 3)
     # 16 working hours of 59 s jobs; the job cut by the end of day 1 resumes on day 2
     assert res.kpis["parts_out"] == 16 * 3600 // 59
 
 
 def test_schedule_limit_and_batch(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "orders"
 part = "x"
@@ -143,7 +173,9 @@ limit = 7
 to = "out"
 [[sinks]]
 name = "out"
-""", until="250s")
+""",
+        until="250s",
+    )
     p = res.parts
     xy = p[p["origin"] == "cells/orders"].sort_values("entered_s")
     assert xy["entered_s"].tolist() == [10, 10, 30, 110, 110, 130, 210, 210, 230]
@@ -154,7 +186,8 @@ name = "out"
 
 
 def test_part_mix_and_kit_lists(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "mix"
 part = { a = 0.25, b = 0.75 }
@@ -168,7 +201,11 @@ interarrival = "10s"
 to = "out"
 [[sinks]]
 name = "out"
-""", until="8000s", seed=9, events="none")
+""",
+        until="8000s",
+        seed=9,
+        events="none",
+    )
     p = res.parts
     mix = p[p["origin"] == "cells/mix"]
     assert binom_ok(int((mix["type"] == "a").sum()), len(mix), 0.25)
@@ -210,7 +247,8 @@ name = "out"
 
 
 def test_probability_and_part_type_routing(run_toml) -> None:
-    res = run_toml("""
+    res = run_toml(
+        """
 [[sources]]
 name = "in"
 part = { a = 0.5, b = 0.5 }
@@ -230,7 +268,11 @@ name = "A"
 name = "B1"
 [[sinks]]
 name = "B2"
-""", until="10000s", seed=21, events="none")
+""",
+        until="10000s",
+        seed=21,
+        events="none",
+    )
     p = res.parts[res.parts["fate"] == "out"]
     assert set(p.loc[p["where"] == "cells/A", "type"]) == {"a"}
     b = p[p["type"] == "b"]

@@ -62,7 +62,14 @@ def test_sample_moments_match_theory(dist) -> None:
 
 def test_every_registered_kind_is_tested_above() -> None:
     assert set(DISTRIBUTIONS) == {
-        "fixed", "exponential", "normal", "lognormal", "uniform", "triangular", "weibull", "empirical"
+        "fixed",
+        "exponential",
+        "normal",
+        "lognormal",
+        "uniform",
+        "triangular",
+        "weibull",
+        "empirical",
     }
 
 

@@ -37,7 +37,9 @@ def test_examples(text: object, seconds: float) -> None:
     assert parse_duration(text) == seconds
 
 
-@pytest.mark.parametrize("bad", ["", "5x", "h", "1h1h", "5 m m", "1m-2s", "abc", "nan", "inf", None, True, [1], {"a": 1}])
+@pytest.mark.parametrize(
+    "bad", ["", "5x", "h", "1h1h", "5 m m", "1m-2s", "abc", "nan", "inf", None, True, [1], {"a": 1}]
+)
 def test_errors_say_what_is_expected(bad: object) -> None:
     with pytest.raises(DurationError, match="expected"):
         parse_duration(bad)
@@ -60,9 +62,7 @@ def test_format_round_trips_within_1e_6(x: float) -> None:
     assert math.isclose(back, x, rel_tol=1e-6, abs_tol=1e-6)
 
 
-@given(
-    st.integers(0, 50), st.integers(0, 23), st.integers(0, 59), st.integers(0, 59)
-)
+@given(st.integers(0, 50), st.integers(0, 23), st.integers(0, 59), st.integers(0, 59))
 def test_unit_terms_add_up(d: int, h: int, m: int, s: int) -> None:
     text = f"{d}d{h}h{m}m{s}s"
     assert parse_duration(text) == d * 86400 + h * 3600 + m * 60 + s
