@@ -58,8 +58,11 @@ EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
 
 
 def default_interval(until_s: float) -> float:
-    """The default time-series interval: 1 h, or ``until / 24`` for runs under a day."""
-    return 3600.0 if until_s >= 86400.0 else until_s / 24.0
+    """The default time-series interval: 1 h; ``until / 24`` for runs under a day and
+    ``until / 1000`` for runs over 1000 h (so a series has 24 to 1000 intervals)."""
+    if until_s < 86400.0:
+        return until_s / 24.0
+    return max(3600.0, until_s / 1000.0)
 
 
 def _versions() -> dict[str, str]:

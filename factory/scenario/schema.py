@@ -59,7 +59,7 @@ class ResultsConfig(Config):
 
     interval: PositiveSeconds | None = Field(
         None,
-        description="Length of a time-series interval, seconds (default: 1h, or until/24 if shorter).",
+        description="Time-series interval, seconds (default 1h; until/24 under a day, until/1000 over 1000 h).",
     )
     events: Literal["none", "summary", "full"] = Field(
         "summary",

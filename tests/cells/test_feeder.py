@@ -47,11 +47,12 @@ def test_orientation_efficiency_scales_the_rate(run_toml) -> None:
 
 def test_jams_take_the_feeder_down(run_toml) -> None:
     # feeding time between jams exponential(mean 10 min), 1 min to clear:
-    # availability 10/11 of the time feeding
-    res = run_toml(feeder('jams = { mtbj = "10m", clear = "1m" }'), until="200h", seed=5, events="none")
+    # availability 10/11 of the time feeding. Over 200 h there are ~1090 jams; the
+    # down share's standard error is about (1/11) (10/11) / sqrt(1090) = 0.0025.
+    res = run_toml(feeder('jams = { mtbj = "10m", clear = "1m" }', rate=6.0), until="200h", seed=5, events="none")
     down = res.stations.loc["bowl", "down_share"]
-    assert down == pytest.approx(1 / 11, abs=0.01)
-    assert res.kpis["throughput_per_hour"] == pytest.approx(3600 * 10 / 11, rel=0.01)
+    assert down == pytest.approx(1 / 11, abs=4 * 0.0025)
+    assert res.kpis["throughput_per_hour"] == pytest.approx(360 * (1 - down), rel=1e-3)
 
 
 def test_hopper_refill_cycle(run_toml) -> None:
