@@ -108,3 +108,19 @@ to = "out"
         return e.loc[(e["kind"] == "start") & e["entity"].str.startswith("cells/m1/"), "time_s"].tolist()
 
     assert m1_starts(SCENARIO) == m1_starts(extra)
+
+
+def test_digest_recomputed_from_the_documented_canonical_log(tmp_path) -> None:
+    import hashlib
+
+    import pandas as pd
+
+    res = factory.run(factory.loads_scenario(SCENARIO), seed=5, events="full")
+    res.save(tmp_path)
+    ev = pd.read_parquet(tmp_path / "events.parquet")
+    assert len(ev) == res.events_logged
+    times = hashlib.sha256(ev["time_s"].to_numpy("<f8").tobytes()).digest()
+    lines = "".join(
+        f"{k}\t{e}\t{p}\t{i}\n" for k, e, p, i in ev[["kind", "entity", "part", "info"]].itertuples(index=False)
+    )
+    assert hashlib.sha256(times + hashlib.sha256(lines.encode()).digest()).hexdigest() == res.digest()

@@ -14,17 +14,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import simpy
 from pydantic import Field
+from simpy import Interrupt
 
 from ..sim.simulation import Simulation
 from ..sim.states import State
 from .config import Dist
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import Queue
-from .server import Server
+from .server import Phase, Server, Stop
 
 __all__ = ["Machine", "MachineConfig"]
 
@@ -57,18 +58,42 @@ class Machine(EquipmentNode):
         queue = self.queue
         process = self._process
         log = self.sim.recorder.log
+        env = self.sim.env
+        router = self.router
+        assert router is not None
+        spath = server.path
         last_type: str | None = None
         while True:
-            part = yield from server.acquire(queue)
+            # Fast paths (same events, fewer generator frames): a part is waiting,
+            # the server runs with no busy-time clock, the next node has room.
+            part = queue.try_get() if server.ready else None
+            if part is None:
+                part = yield from server.acquire(queue)
             server.part = part
             if self._setup is not None and last_type is not None and part.type != last_type:
                 yield from server.work(part, self._setup(), State.SETUP)
             last_type = part.type
-            log("start", server.path, part.id, "")
-            ok = yield from server.work(part, process())
+            log("start", spath, part.id, "")
+            duration = process()
+            if server.busy_clocks or server.n_stops:
+                ok = yield from server.work(part, duration)
+            else:
+                server.set_activity(State.PRODUCTIVE)
+                server.phase = Phase.WORK
+                t0 = env.now
+                try:
+                    yield env.timeout(duration)
+                    server.phase = Phase.IDLE
+                    ok = True
+                except Interrupt as exc:
+                    server.clear_interrupt()
+                    stop = cast(Stop, exc.cause)
+                    ok = yield from server.work_interrupted(part, duration, env.now - t0, stop)
             if ok:
                 self.apply_quality(part)
-                assert self.router is not None
-                yield from server.deliver(part, self.router(part))
+                inlet = router(part).inlet
+                assert inlet is not None
+                if server.n_stops or not inlet.try_put(part, self.path):
+                    yield from server.deliver_to(part, inlet)
                 self.n_out += 1
             server.part = None

@@ -131,9 +131,10 @@ class Queue(Inlet):
                     return True
         if len(self.items) + self.held < self.capacity:
             self._accept(part, src)
-            part.queued_at = self.env.now
+            now = self.env.now
+            part.queued_at = now
             self.items.append(part)
-            self.length.add(1, self.env.now)
+            self.length.add(1, now)
             return True
         return False
 
@@ -207,10 +208,12 @@ class Queue(Inlet):
         if hold:
             self.held += 1
         else:
-            self.length.add(-1, self.env.now)
-            self.wait_sum += self.env.now - part.queued_at
+            now = self.env.now
+            self.length.add(-1, now)
+            self.wait_sum += now - part.queued_at
             self.wait_n += 1
-        self._admit()
+        if self.putters:
+            self._admit()
         return part
 
     def _hold_new(self, part: Part) -> None:

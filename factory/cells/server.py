@@ -89,6 +89,8 @@ class Server:
         self.n_in_repair = 0
         self.n_maintenance = 0
         self.n_shift = 0
+        #: n_failed + n_maintenance + n_shift (one attribute read on the hot paths).
+        self.n_stops = 0
         self.phase = Phase.IDLE
         self.proc: simpy.Process | None = None
         self.part: Part | None = None
@@ -102,7 +104,12 @@ class Server:
     @property
     def stopped(self) -> bool:
         """Failed, in maintenance or off shift."""
-        return bool(self.n_failed or self.n_maintenance or self.n_shift)
+        return self.n_stops > 0
+
+    @property
+    def ready(self) -> bool:
+        """Not stopped and no maintenance waiting: a station may take its fast path."""
+        return not self.n_stops and not self._maintenance_waiters
 
     @property
     def state(self) -> State:
@@ -136,8 +143,12 @@ class Server:
         """What the server does when it is not stopped."""
         if activity is not self.activity:
             self.activity = activity
-            if not (self.n_failed or self.n_maintenance or self.n_shift):
-                self._update()
+            if not self.n_stops:  # not stopped: the state booked is the activity itself
+                tr = self.tracker
+                if activity is not tr.state:
+                    tr.set(activity, self.env.now)
+                    part = self.part
+                    self._log("state", self.path, part.id if part is not None else -1, STATE_NAMES[activity])
 
     # -- stops ---------------------------------------------------------------
     def add_stop(self, stop: Stop, interrupt: bool = True, in_repair: bool = False) -> None:
@@ -156,6 +167,7 @@ class Server:
             self.n_shift += 1
         else:
             raise ValueError(f"unknown stop kind {stop.kind!r}")
+        self.n_stops += 1
         if was_running:
             self._resume = self.env.event()
             if (
@@ -178,7 +190,10 @@ class Server:
             self.n_maintenance -= 1
         elif stop.kind == "shift":
             self.n_shift -= 1
-        if not self.stopped and self._resume is not None:
+        else:
+            raise ValueError(f"unknown stop kind {stop.kind!r}")
+        self.n_stops -= 1
+        if not self.n_stops and self._resume is not None:
             ev, self._resume = self._resume, None
             ev.succeed()
         self._update()
@@ -234,7 +249,7 @@ class Server:
         """Take the next part (of ``ptype``) from ``queue``, starved while waiting."""
         self._begin_deferred()
         while True:
-            if self.stopped:
+            if self.n_stops:
                 yield from self.wait_ready()
             part = queue.try_get(ptype)
             if part is not None:
@@ -261,7 +276,7 @@ class Server:
         """
         self._begin_deferred()
         while True:
-            if self.stopped:
+            if self.n_stops:
                 yield from self.wait_ready()
             self.set_activity(activity)
             ev = make()
@@ -289,7 +304,7 @@ class Server:
         remaining = duration
         env = self.env
         while True:
-            if self.stopped:
+            if self.n_stops:
                 yield from self.wait_ready()
             self.set_activity(activity)
             step = remaining
@@ -314,12 +329,34 @@ class Server:
                 if hit is None:
                     return True
                 stop = hit.on_expiry(self)
-            remaining -= elapsed
-            if stop.policy == "scrap" and part is not None and activity is State.PRODUCTIVE:
-                self.node.scrap(part, f"{stop.kind}:{stop.mode}" if stop.mode else stop.kind)
+            left = self._after_stop(part, duration, remaining - elapsed, stop, activity)
+            if left is None:
                 return False
-            if stop.policy == "restart" or (stop.policy == "scrap" and activity is not State.PRODUCTIVE):
-                remaining = duration
+            remaining = left
+
+    def _after_stop(
+        self, part: Part | None, duration: float, remaining: float, stop: Stop, activity: State
+    ) -> float | None:
+        """Apply a stop's policy to an interrupted operation: the work left, or None if scrapped."""
+        if stop.policy == "scrap" and part is not None and activity is State.PRODUCTIVE:
+            self.node.scrap(part, f"{stop.kind}:{stop.mode}" if stop.mode else stop.kind)
+            return None
+        if stop.policy == "restart" or (stop.policy == "scrap" and activity is not State.PRODUCTIVE):
+            return duration
+        return remaining
+
+    def work_interrupted(
+        self, part: Part | None, duration: float, elapsed: float, stop: Stop, activity: State = State.PRODUCTIVE
+    ) -> Generator[simpy.Event, Any, bool]:
+        """The rest of ``work(part, duration)`` after ``stop`` interrupted it ``elapsed`` s in.
+
+        For stations that run an operation with a bare timeout on their fast path
+        (see :attr:`ready`) and must then continue exactly as :meth:`work` would.
+        """
+        remaining = self._after_stop(part, duration, duration - elapsed, stop, activity)
+        if remaining is None:
+            return False
+        return (yield from self.work(part, remaining, activity))
 
     def deliver(self, part: Part, dest: Node) -> Generator[simpy.Event, Any, None]:
         """Hand ``part`` to node ``dest``, blocked while it cannot take it."""
@@ -330,7 +367,7 @@ class Server:
         """Hand ``part`` to ``inlet``, blocked while it cannot take it."""
         src = self.node.path
         while True:
-            if self.stopped:
+            if self.n_stops:
                 yield from self.wait_ready()
             if inlet.try_put(part, src):
                 return

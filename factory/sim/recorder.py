@@ -10,17 +10,23 @@ Model code emits typed records; it never prints. The recorder
 * keeps the time-weighted WIP (independent of the part timestamps);
 * holds the registry of statistics that are reset at the end of the warm-up.
 
-Canonical log line (UTF-8, one per event, in the order the events happen)::
+The canonical log is, in the order the events happen, the event times as
+IEEE-754 binary64 little-endian numbers (8 bytes each, exact) and, separately, one
+UTF-8 line per event::
 
-    repr(time_s) TAB kind TAB entity TAB part_id TAB info LF
+    kind TAB entity TAB part_id TAB info LF
 
-``repr`` of a float is exact (it round-trips), so the digest proves bit-identical
-timing. ``part_id`` is ``-1`` for events without a part.
+``part_id`` is ``-1`` for events without a part. The digest is
+``sha256(sha256(times) || sha256(lines))`` (the two 32-byte digests
+concatenated), so equal digests prove bit-identical timing; it does not depend on
+how the log is buffered.
 """
 
 from __future__ import annotations
 
+import array
 import hashlib
+import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -100,7 +106,8 @@ class Recorder:
             raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {events!r}")
         self._clock = clock
         self.level = events
-        self._hash = hashlib.sha256()
+        self._hash = hashlib.sha256()  # the event lines
+        self._hash_t = hashlib.sha256()  # the event times, binary64 little-endian
         self._buf: list[tuple[float, str, str, int, str]] = []
         self.kept: list[tuple[float, str, str, int, str]] = []
         self.n_events = 0
@@ -138,7 +145,11 @@ class Recorder:
         buf = self._buf
         if not buf:
             return
-        self._hash.update("".join([f"{t!r}\t{k}\t{e}\t{p}\t{i}\n" for t, k, e, p, i in buf]).encode())
+        times = array.array("d", [r[0] for r in buf])
+        if sys.byteorder != "little":  # pragma: no cover - same digest on every platform
+            times.byteswap()
+        self._hash_t.update(times.tobytes())
+        self._hash.update("".join([f"{k}\t{e}\t{p}\t{i}\n" for _, k, e, p, i in buf]).encode())
         self.n_events += len(buf)
         if self.level == "full":
             self.kept.extend(buf)
@@ -149,7 +160,7 @@ class Recorder:
     def digest(self) -> str:
         """Hex sha256 of the canonical log written so far."""
         self._flush()
-        return self._hash.copy().hexdigest()
+        return hashlib.sha256(self._hash_t.digest() + self._hash.digest()).hexdigest()
 
     def events(self) -> list[tuple[float, str, str, int, str]]:
         """The kept events as ``(time_s, kind, entity, part, info)`` tuples."""
