@@ -27,6 +27,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from support import check_little
 
 import factory
 from factory.reports import wip_integral_from_parts
@@ -258,38 +259,6 @@ RUNS = [(1, "2h"), (2, "0s"), (3, "7h13m")]
 
 def load(name: str) -> factory.Scenario:
     return factory.loads_scenario(HEADER.format(name=name) + SCENARIOS[name])
-
-
-def check_little(res: factory.RunResult) -> None:
-    """Exact WIP identity and Little's law (all departures) over [warmup, until].
-
-    The recorder's time integral of WIP equals the part-seconds inside the window
-    from per-part timestamps (relative tolerance 1e-9). For Little's law with all
-    departures (out, scrap, consume) L*T - sum(W_i) consists of at most
-    wip_start + wip_end boundary terms, each no longer than the longest stay, so
-    |L - lambda W| <= (wip_start + wip_end) * max_stay / T. Where every
-    departure is a finished part, the KPIs obey the same bound:
-    wip_mean ~ throughput_per_hour / 3600 * lead_time_mean_s.
-    """
-    k = res.kpis
-    p = res.parts
-    t0, t1 = res.warmup_s, res.until_s
-    span = t1 - t0
-    exact = wip_integral_from_parts(p, t0, t1)
-    assert exact == pytest.approx(k["wip_mean"] * span, rel=1e-9, abs=1e-9)
-    entered = p["entered_s"].to_numpy(float)
-    left = p["left_s"].to_numpy(float)
-    fate = p["fate"].to_numpy()
-    inside = ~np.isnan(entered)
-    dep = inside & np.isin(fate, ("out", "scrap", "consume")) & (left >= t0)
-    live = inside & ((fate == "wip") | (left >= t0))
-    stay = np.where(np.isnan(left), t1, left) - entered
-    bound = (k["wip_start"] + k["wip_end"]) * float(stay[live].max()) / span + 1e-9
-    assert abs(k["wip_mean"] - stay[dep].sum() / span) <= bound
-    if int(dep.sum()) == k["parts_out"]:
-        # Only finished parts leave: the same with the KPIs (throughput x lead time).
-        little = k["throughput_per_hour"] / 3600.0 * k["lead_time_mean_s"]
-        assert abs(k["wip_mean"] - little) <= bound
 
 
 def counts_from_parts(parts: pd.DataFrame, warmup_s: float) -> dict[str, int]:

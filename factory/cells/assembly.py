@@ -10,7 +10,6 @@ into it (they leave the system as ``consume``, listed in its ``components``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator
 from typing import Any, Literal, cast
 
@@ -89,8 +88,7 @@ class Assembly(EquipmentNode):
 
     def __init__(self, sim: Simulation, config: AssemblyConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx)
-        cap = math.inf if config.buffer is None else config.buffer
-        self.lanes = TypedQueue(sim, self.path, config.bom, cap)
+        self.lanes = TypedQueue(sim, self.path, config.bom, config.queue_capacity)
         self.inlet = self.lanes
         self._needs = tuple(config.bom.items())
         self._process = config.process.sampler(sim.stream(f"{self.path}/process"))

@@ -12,7 +12,6 @@ blocked while the next node cannot take it (blocking after service).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator
 from typing import Any, Literal, cast
 
@@ -49,8 +48,7 @@ class Machine(EquipmentNode):
 
     def __init__(self, sim: Simulation, config: MachineConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx)
-        cap = math.inf if config.buffer is None else config.buffer
-        self.queue = Queue(sim, self.path, cap)
+        self.queue = Queue(sim, self.path, config.queue_capacity)
         self.inlet = self.queue
         self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
 

@@ -10,7 +10,6 @@ Useful to compare robots with manual labour under the same arrivals.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator
 from typing import Any, Literal, cast
 
@@ -65,8 +64,7 @@ class Manual(EquipmentNode):
 
     def __init__(self, sim: Simulation, config: ManualConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx)
-        cap = math.inf if config.buffer is None else config.buffer
-        self.queue = Queue(sim, self.path, cap)
+        self.queue = Queue(sim, self.path, config.queue_capacity)
         self.inlet = self.queue
         self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
         pools: dict[str, simpy.Resource] = ctx.extras["operators"]

@@ -148,6 +148,11 @@ class EquipmentConfig(DowntimeConfig):
     def needs_route(self) -> bool:
         return True
 
+    @property
+    def queue_capacity(self) -> float:
+        """``buffer`` as a queue capacity (``math.inf`` when omitted)."""
+        return math.inf if self.buffer is None else self.buffer
+
 
 @dataclass
 class BuildContext:

@@ -17,7 +17,6 @@ failure modes like any other station's.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator, Mapping
 from typing import Any, Literal
 
@@ -97,13 +96,12 @@ class Robot(EquipmentNode):
 
     def __init__(self, sim: Simulation, config: RobotConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx)
-        cap = math.inf if config.buffer is None else config.buffer
         own = [p.part for p in config.picks if p.from_ is None]
         self.own: Queue | TypedQueue
         if config.picks:
-            self.own = TypedQueue(sim, self.path, dict.fromkeys(own), cap)
+            self.own = TypedQueue(sim, self.path, dict.fromkeys(own), config.queue_capacity)
         else:
-            self.own = Queue(sim, self.path, cap)
+            self.own = Queue(sim, self.path, config.queue_capacity)
         self.inlet = self.own if (own or not config.picks) else None
         self._cycle = config.cycle.sampler(sim.stream(f"{self.path}/cycle"))
         self._process = config.process.sampler(sim.stream(f"{self.path}/process")) if config.process else None

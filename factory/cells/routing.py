@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import bisect
 import itertools
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..sim.distributions import Uniform
 from ..sim.part import Part
 from .config import RouteSpec
 from .queues import ModelError
@@ -44,26 +45,11 @@ class _Probability:
         cum = list(itertools.accumulate(probabilities))
         cum[-1] = 1.0
         self._cum = cum
-        self._u = _Uniform(rng)
+        self._u = Uniform(0.0, 1.0).sampler(rng)
 
     def __call__(self, part: Part) -> Node:
         i = bisect.bisect_right(self._cum, self._u())
         return self._nodes[min(i, len(self._nodes) - 1)]
-
-
-class _Uniform:
-    __slots__ = ("_it", "_rng")
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self._rng = rng
-        self._it: Iterator[float] = iter(())
-
-    def __call__(self) -> float:
-        try:
-            return next(self._it)
-        except StopIteration:
-            self._it = iter(self._rng.random(512).tolist())
-            return next(self._it)
 
 
 class _ByPart:

@@ -10,7 +10,6 @@ or, without it, are scrapped. Counts by outcome are in the station's row.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator, Mapping
 from typing import Any, Literal
 
@@ -55,8 +54,7 @@ class Vision(EquipmentNode):
 
     def __init__(self, sim: Simulation, config: VisionConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx)
-        cap = math.inf if config.buffer is None else config.buffer
-        self.queue = Queue(sim, self.path, cap)
+        self.queue = Queue(sim, self.path, config.queue_capacity)
         self.inlet = self.queue
         self._process = config.process.sampler(sim.stream(f"{self.path}/process"))
         self._rng = sim.stream(f"{self.path}/inspection")

@@ -29,92 +29,16 @@ Little's law L = lambda W within a bound that shrinks as 1 / run length.
 from __future__ import annotations
 
 import math
-from collections import deque
-from collections.abc import Callable, Hashable, Iterable, Sequence
 
 import numpy as np
 import pytest
+from support import Z, assert_theory, check_little, kpi, replicate, solve_ctmc, station
 
 import factory
-from factory.reports import wip_integral_from_parts
-
-#: |sim - theory| must be below Z standard errors.
-Z = 4.0
-
 
 # ---------------------------------------------------------------------------
 # helpers (kept local to this file, so that it stands alone)
 # ---------------------------------------------------------------------------
-def check_little(res: factory.RunResult) -> None:
-    """Little's law and the exact WIP identity over the observation window.
-
-    1. Exact: the time integral of WIP over [warmup, until] (recorder, time
-       weighted) equals the part-seconds inside the window computed from the
-       per-part timestamps (``wip_integral_from_parts``); relative tolerance 1e-9
-       (only floating-point summation error).
-    2. Little's law L = lambda * W for the parts that left in the window (all
-       fates: out, scrap, consume). Over a finite window
-       L*T - sum(W_i) = sum(overlap of parts still inside at the end)
-                        - sum(time before warm-up of parts that left in the window);
-       there are wip_end and at most wip_start such terms, each at most the longest
-       stay, so |L - lambda W| <= (wip_start + wip_end) * max_stay / T. This bound
-       is rigorous and shrinks as 1/T.
-    3. Where every departure is a finished part (fate ``out``), the same holds
-       for the KPIs: wip_mean ~ throughput_per_hour / 3600 * lead_time_mean_s.
-    """
-    k = res.kpis
-    p = res.parts
-    t0, t1 = res.warmup_s, res.until_s
-    span = t1 - t0
-    assert span > 0
-    area = k["wip_mean"] * span
-    exact = wip_integral_from_parts(p, t0, t1)
-    assert exact == pytest.approx(area, rel=1e-9, abs=1e-9), (exact, area)
-
-    entered = p["entered_s"].to_numpy(float)
-    left = p["left_s"].to_numpy(float)
-    fate = p["fate"].to_numpy()
-    inside = ~np.isnan(entered)
-    dep = inside & np.isin(fate, ("out", "scrap", "consume")) & (left >= t0)
-    live = inside & ((fate == "wip") | (left >= t0))
-    stay = np.where(np.isnan(left), t1, left) - entered
-    max_stay = float(stay[live].max()) if live.any() else 0.0
-    bound = (k["wip_start"] + k["wip_end"]) * max_stay / span + 1e-9
-    n_dep = int(dep.sum())
-    lam_w = (stay[dep].sum() / span) if n_dep else 0.0
-    assert abs(k["wip_mean"] - lam_w) <= bound, (k["wip_mean"], lam_w, bound)
-    if n_dep and n_dep == k["parts_out"]:
-        little = k["throughput_per_hour"] / 3600.0 * k["lead_time_mean_s"]
-        assert abs(k["wip_mean"] - little) <= bound, (k["wip_mean"], little, bound)
-
-
-def replicate(scn: factory.Scenario, seeds: Iterable[int], until: str, warmup: str) -> list[factory.RunResult]:
-    """Independent replications (one per seed); each is checked with Little's law."""
-    out = []
-    for seed in seeds:
-        res = factory.run(scn, seed=seed, until=until, warmup=warmup, events="none")
-        check_little(res)
-        out.append(res)
-    return out
-
-
-def assert_theory(label: str, values: Sequence[float], theory: float, max_rel_se: float) -> None:
-    """Replication mean within Z standard errors of ``theory``; SE below ``max_rel_se`` * |theory|."""
-    x = np.asarray(values, dtype=float)
-    assert len(x) >= 5 and np.isfinite(x).all(), (label, x)
-    mean = float(x.mean())
-    se = float(x.std(ddof=1) / math.sqrt(len(x)))
-    print(f"{label}: sim {mean:.6g} +- {se:.3g} (SE, R={len(x)}), theory {theory:.6g}, z={(mean - theory) / se:+.2f}")
-    assert se <= max_rel_se * abs(theory), f"{label}: SE {se:.3g} too large for a meaningful test"
-    assert abs(mean - theory) < Z * se, f"{label}: sim {mean:.6g} +- {se:.3g}, theory {theory:.6g}"
-
-
-def station(runs: Sequence[factory.RunResult], name: str, col: str) -> list[float]:
-    return [float(r.stations.loc[name, col]) for r in runs]
-
-
-def kpi(runs: Sequence[factory.RunResult], key: str) -> list[float]:
-    return [float(r.kpis[key]) for r in runs]
 
 
 def batch_means(x: np.ndarray, n_batches: int = 20) -> tuple[float, float]:
@@ -122,41 +46,6 @@ def batch_means(x: np.ndarray, n_batches: int = 20) -> tuple[float, float]:
     m = len(x) // n_batches
     b = x[: m * n_batches].reshape(n_batches, m).mean(axis=1)
     return float(x.mean()), float(b.std(ddof=1) / math.sqrt(n_batches))
-
-
-def solve_ctmc(initial: Hashable, moves: Callable[[Hashable], list[tuple[Hashable, float]]]):
-    """Stationary distribution of the CTMC reachable from ``initial``.
-
-    ``moves(s)`` lists ``(next_state, rate)``. Returns (states, pi) with
-    pi Q = 0, sum(pi) = 1, solved with ``numpy.linalg.solve``.
-    """
-    index = {initial: 0}
-    states = [initial]
-    todo = deque([initial])
-    edges = []
-    while todo:
-        s = todo.popleft()
-        for t, rate in moves(s):
-            if t not in index:
-                index[t] = len(states)
-                states.append(t)
-                todo.append(t)
-            edges.append((index[s], index[t], rate))
-    n = len(states)
-    q = np.zeros((n, n))
-    for i, j, rate in edges:
-        if i != j:
-            q[i, j] += rate
-            q[i, i] -= rate
-    # pi Q = 0 with one balance equation replaced by sum(pi) = 1 (the chain is
-    # irreducible, so the remaining equations are independent).
-    a = q.T.copy()
-    a[-1, :] = 1.0
-    b = np.zeros(n)
-    b[-1] = 1.0
-    pi = np.linalg.solve(a, b)
-    assert np.abs(pi @ q).max() < 1e-12 and pi.min() > -1e-12
-    return states, pi
 
 
 def single_station(interarrival: float, service: float, servers: int = 1, failures: str = "") -> factory.Scenario:
