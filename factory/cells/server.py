@@ -294,14 +294,20 @@ class Server:
                 cancel(ev)
 
     def work(
-        self, part: Part | None, duration: float, activity: State = State.PRODUCTIVE
+        self,
+        part: Part | None,
+        duration: float,
+        activity: State = State.PRODUCTIVE,
+        remaining: float | None = None,
     ) -> Generator[simpy.Event, Any, bool]:
         """Work ``duration`` seconds on ``part``; ``False`` if a stop scrapped it.
 
-        Interruptions follow the stop's policy (resume, restart, scrap). Time
-        spent here counts on the busy-time failure clocks.
+        Interruptions follow the stop's policy (resume, restart, scrap); a restart
+        starts the whole ``duration`` again. ``remaining`` (default: all of it) is
+        the work still to do when an operation is continued. Time spent here
+        counts on the busy-time failure clocks.
         """
-        remaining = duration
+        remaining = duration if remaining is None else remaining
         env = self.env
         while True:
             if self.n_stops:
@@ -353,10 +359,10 @@ class Server:
         For stations that run an operation with a bare timeout on their fast path
         (see :attr:`ready`) and must then continue exactly as :meth:`work` would.
         """
-        remaining = self._after_stop(part, duration, duration - elapsed, stop, activity)
-        if remaining is None:
+        left = self._after_stop(part, duration, duration - elapsed, stop, activity)
+        if left is None:
             return False
-        return (yield from self.work(part, remaining, activity))
+        return (yield from self.work(part, duration, activity, remaining=left))
 
     def deliver(self, part: Part, dest: Node) -> Generator[simpy.Event, Any, None]:
         """Hand ``part`` to node ``dest``, blocked while it cannot take it."""

@@ -376,3 +376,39 @@ name = "out"
     assert st.loc["m2", "off_shift_share"] <= night + 1e-9
     assert st.loc["m2", "off_shift_share"] + st.loc["m2", "down_share"] >= night - 1e-9
     assert st.loc["m1", "blocked_share"] > 0 and st.loc["m1", "scheduled_down_share"] > 0
+
+
+def test_restart_after_resume_restarts_the_whole_operation(scenario) -> None:
+    # one 10 s job; a resume-policy stop at 4 s (2 s) and a restart-policy stop at 8 s
+    # (1 s): 4 s done, resume at 6 with 6 s left, at 8 restart from scratch at 9 -> 19 s
+    scn = scenario(
+        """
+[[sources]]
+name = "in"
+part = "p"
+schedule = [{ at = "0s" }]
+to = "m1"
+[[stations]]
+name = "m1"
+process = "10s"
+to = "out"
+[[sinks]]
+name = "out"
+""",
+        until="100s",
+    )
+    sim = factory.Simulation(0, events="full")
+    model = factory.build(scn, sim)
+    server = model.node("m1").servers[0]
+
+    def inject():
+        yield sim.timeout(4.0)
+        breakdown(server, 2.0, mode="a", policy="resume")
+        yield sim.timeout(4.0)
+        breakdown(server, 1.0, mode="b", policy="restart")
+
+    sim.process(inject())
+    sim.run(100.0)
+    sim.finish()
+    out = [t for t, f in zip(sim.recorder.parts.left_s, sim.recorder.parts.fate, strict=True) if f == "out"]
+    assert out == pytest.approx([19.0])
