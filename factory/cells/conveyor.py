@@ -102,9 +102,6 @@ class _BeltInlet(Inlet):
         self.n_in = 0
         self.putters: deque[tuple[simpy.Event, Part, str]] = deque()
 
-    def can_accept(self, part: Part) -> bool:
-        return self.c.entry_free()
-
     def try_put(self, part: Part, src: str) -> bool:
         if not self.c.entry_free():
             return False

@@ -60,10 +60,7 @@ class _Get(simpy.Event):
 
 
 class Inlet:
-    """What a producer sees of a node: ``can_accept``, ``try_put``, ``put``, ``cancel_put``."""
-
-    def can_accept(self, part: Part) -> bool:  # pragma: no cover - interface
-        raise NotImplementedError
+    """What a producer sees of a node: ``try_put``, ``put``, ``cancel_put``."""
 
     def try_put(self, part: Part, src: str) -> bool:  # pragma: no cover - interface
         raise NotImplementedError
@@ -108,13 +105,6 @@ class Queue(Inlet):
         return len(self.items)
 
     # -- producer side -------------------------------------------------------
-    def can_accept(self, part: Part) -> bool:
-        """Whether ``try_put(part)`` would succeed now."""
-        if self.getters:
-            return any(g.ptype is None or g.ptype == part.type for g in self.getters) or (
-                len(self.items) + self.held < self.capacity
-            )
-        return len(self.items) + self.held < self.capacity
 
     def try_put(self, part: Part, src: str) -> bool:
         """Take ``part`` in now if a consumer waits for it or there is room."""
@@ -290,9 +280,6 @@ class TypedQueue(Inlet):
                 f"{self.path}: part type {part.type!r} cannot be taken here (expected one of: {', '.join(self.lanes)})"
             )
         return lane
-
-    def can_accept(self, part: Part) -> bool:
-        return self._lane(part).can_accept(part)
 
     def try_put(self, part: Part, src: str) -> bool:
         ok = self._lane(part).try_put(part, src)

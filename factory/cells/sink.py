@@ -29,9 +29,6 @@ class _SinkInlet(Inlet):
         self.sink = sink
         self.n_in = 0
 
-    def can_accept(self, part: Part) -> bool:
-        return True
-
     def try_put(self, part: Part, src: str) -> bool:
         self.sink.absorb(part, src)
         return True
