@@ -276,10 +276,6 @@ class RouteSpec:
     probabilities: tuple[float, ...] = ()
     by_part: tuple[tuple[str, str], ...] = ()
 
-    def names(self) -> tuple[str, ...]:
-        """Every node this route may send to."""
-        return self.targets
-
 
 def _route(value: Any) -> RouteSpec:
     if isinstance(value, RouteSpec):

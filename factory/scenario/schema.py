@@ -8,7 +8,7 @@ frozen :class:`Scenario`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Annotated, Any, Literal, Union
 
@@ -137,7 +137,3 @@ class Scenario:
             for i, cfg in enumerate(getattr(self, section)):
                 out.append((section, i, cfg))
         return out
-
-    def replace_meta(self, **changes: Any) -> Scenario:
-        """A copy with some `[scenario]` fields changed (already validated values)."""
-        return replace(self, meta=self.meta.model_copy(update=changes))

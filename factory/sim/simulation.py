@@ -16,7 +16,7 @@ belongs to, so two simulations can run side by side in one process.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Generator, Iterable
+from collections.abc import Callable, Generator
 from typing import Any
 
 import numpy as np
@@ -147,7 +147,3 @@ class Simulation:
     def finish(self) -> None:
         """Close the records at the current time (call once, after the last run)."""
         self.recorder.close(self.now)
-
-    def register_stats(self, stats: Iterable[Any]) -> None:
-        """Shorthand for ``recorder.register_all``."""
-        self.recorder.register_all(stats)

@@ -73,3 +73,10 @@ def test_a_full_track_blocks_the_feeder(run_toml) -> None:
     res = run_toml(feeder().replace('cycle = "0.01s"', 'cycle = "4s"'), until="4000s", warmup="100s")
     assert res.stations.loc["bowl", "blocked_share"] == pytest.approx(0.75, abs=0.01)
     assert res.kpis["throughput_per_hour"] == pytest.approx(900, rel=0.01)
+
+
+def test_oriented_rate_is_boothroyds_e_times_f() -> None:
+    from factory.cells import BowlFeederConfig
+
+    cfg = BowlFeederConfig(name="b", part="s", feed_rate_per_min=120.0, orientation_efficiency=0.25)
+    assert cfg.oriented_rate_per_s == pytest.approx(0.5)

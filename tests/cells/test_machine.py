@@ -412,3 +412,11 @@ name = "out"
     sim.finish()
     out = [t for t, f in zip(sim.recorder.parts.left_s, sim.recorder.parts.fate, strict=True) if f == "out"]
     assert out == pytest.approx([19.0])
+
+
+def test_calendar_off_periods_and_working_share() -> None:
+    from factory.cells import CalendarConfig
+
+    cal = CalendarConfig(period=86400.0, work=[(6 * 3600.0, 14 * 3600.0), (14 * 3600.0, 22 * 3600.0)])
+    assert cal.off_periods() == [(0.0, 6 * 3600.0), (22 * 3600.0, 86400.0)]
+    assert cal.working_share() == pytest.approx(16 / 24)

@@ -180,3 +180,23 @@ def test_exponential_samples_positive_and_reproducible(seed: int, mean: float) -
     a = d.sample_many(np.random.default_rng(seed), 100)
     b = d.sample_many(np.random.default_rng(seed), 100)
     assert (a >= 0).all() and (a == b).all()
+
+
+@pytest.mark.parametrize(
+    "dist",
+    [
+        Fixed(3.0),
+        Exponential(2.0),
+        Normal(5.0, 1.0),
+        LogNormal(4.0, 2.0),
+        Uniform(1.0, 2.0),
+        Triangular(0.0, 1.0, 3.0),
+        Weibull(2.0, 10.0),
+        Empirical((1.0, 2.0), (1.0, 3.0)),
+        Empirical((5.0,)),
+    ],
+    ids=lambda d: d.kind,
+)
+def test_params_round_trip_through_the_scenario_form(dist) -> None:
+    again = distribution_from_spec(dist.params())
+    assert again == dist and again.mean == dist.mean
