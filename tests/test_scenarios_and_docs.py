@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 import factory
+from factory.reports import SHARE_COLUMNS
 from factory.scenario.docgen import update_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,17 +32,7 @@ def test_scenario_runs_and_balances(path: Path) -> None:
     assert k["parts_out"] > 0
     assert k["wip_start"] + k["parts_in"] == k["parts_out"] + k["parts_scrapped"] + k["parts_consumed"] + k["wip_end"]
     eq = res.stations[res.stations["servers"] > 0]
-    shares = eq[
-        [
-            "utilization",
-            "setup_share",
-            "starved_share",
-            "blocked_share",
-            "down_share",
-            "scheduled_down_share",
-            "off_shift_share",
-        ]
-    ].sum(axis=1)
+    shares = eq[list(SHARE_COLUMNS)].sum(axis=1)
     assert (shares - 1).abs().max() < 1e-9
 
 

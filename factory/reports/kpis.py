@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["STATION_COLUMNS", "line_kpis", "station_table", "wip_integral_from_parts"]
+__all__ = ["SHARE_COLUMNS", "STATION_COLUMNS", "line_kpis", "station_table", "wip_integral_from_parts"]
 
 _STATES = (
     "productive",
@@ -30,6 +30,17 @@ _STATES = (
     "down-in-repair",
     "scheduled-down",
     "off-shift",
+)
+
+#: The share columns of the stations table that partition server time (they sum to 1).
+SHARE_COLUMNS = (
+    "utilization",
+    "setup_share",
+    "starved_share",
+    "blocked_share",
+    "down_share",
+    "scheduled_down_share",
+    "off_shift_share",
 )
 
 #: Columns of the stations table, in order (extra per-kind columns follow).

@@ -8,6 +8,7 @@ import pytest
 
 import factory
 from factory.cells import breakdown
+from factory.reports import SHARE_COLUMNS
 
 SATURATED = """
 [[sources]]
@@ -356,17 +357,8 @@ name = "out"
         until="5d",
         warmup="12h",
     )
-    cols = [
-        "utilization",
-        "setup_share",
-        "starved_share",
-        "blocked_share",
-        "down_share",
-        "scheduled_down_share",
-        "off_shift_share",
-    ]
     for name in ("m1", "m2"):
-        row = res.stations.loc[name, cols]
+        row = res.stations.loc[name, list(SHARE_COLUMNS)]
         assert float(row.sum()) == pytest.approx(1.0, abs=1e-9)
         assert (row >= -1e-12).all()
     st = res.stations
