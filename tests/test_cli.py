@@ -13,26 +13,8 @@ import pytest
 
 from factory.cli import main
 
-TWO = """
-[scenario]
-name = "two-machines"
-until = "100h"
-warmup = "10h"
-[[sources]]
-name = "in"
-part = "widget"
-interarrival = { dist = "exponential", mean = "60s" }
-to = "m1"
-[[stations]]
-name = "m1"
-servers = 1
-process = { dist = "exponential", mean = "50s" }
-buffer = 10
-to = "out"
-failures = { ttf = { dist = "exponential", mean = "8h" }, ttr = { dist = "exponential", mean = "20m" } }
-[[sinks]]
-name = "out"
-"""
+ROOT = Path(__file__).resolve().parents[1]
+TWO = (ROOT / "scenarios" / "two_machines.toml").read_text()
 
 
 @pytest.fixture
@@ -162,5 +144,5 @@ def test_bad_scenario_via_console_exit_code(tmp_path: Path) -> None:
         timeout=100,
     )
     assert out.returncode == 2
-    assert out.stderr == f"error: {bad}:14: stations[0].process.mean: got '-50s' (expected a value > 0)\n"
+    assert out.stderr == f"error: {bad}:18: stations[0].process.mean: got '-50s' (expected a value > 0)\n"
     assert out.stdout == ""
