@@ -6,9 +6,9 @@ Each node kind registers itself in :data:`NODE_KINDS` (see
 :func:`register_node_kind`); the scenario loader builds its schema from there.
 """
 
+from ..config import Config
 from .assembly import Assembly, AssemblyConfig
 from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
-from .config import Config, RouteSpec
 from .conveyor import Conveyor, ConveyorConfig
 from .failures import (
     CalendarConfig,
@@ -34,6 +34,7 @@ from .node import (
 )
 from .queues import Inlet, ModelError, Queue, TypedQueue
 from .robot import GripperConfig, PickConfig, Robot, RobotConfig
+from .routes import RouteSpec
 from .server import Server, Stop
 from .sink import Sink, SinkConfig
 from .source import ScheduleEntry, Source, SourceConfig

@@ -16,10 +16,10 @@ from typing import Any, Literal, cast
 import simpy
 from pydantic import Field, model_validator
 
+from ..config import Dist, Name, PositiveCount, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
-from .config import Dist, Name, PositiveCount, config_error
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import TypedQueue
 from .server import Server

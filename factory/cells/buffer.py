@@ -16,10 +16,11 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
+from ..config import Count, Name, PositiveCount
 from ..sim.simulation import Simulation
-from .config import Count, Name, PositiveCount, Route
 from .node import BuildContext, Node, NodeConfig, register_node_kind
 from .queues import Queue, TypedQueue
+from .routes import Route
 
 __all__ = ["Buffer", "BufferConfig", "Magazine", "MagazineConfig"]
 

@@ -28,12 +28,13 @@ import simpy
 from pydantic import Field, model_validator
 from simpy import Interrupt
 
+from ..config import PositiveReal, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State, TimeWeighted
-from .config import PositiveReal, Route, config_error
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .queues import Inlet
+from .routes import Route
 from .server import Phase, Server, Stop
 
 __all__ = ["Conveyor", "ConveyorConfig"]

@@ -24,17 +24,8 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, field_validator, model_validator
 
+from ..config import Config, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
 from ..sim.distributions import Distribution
-from .config import (
-    Config,
-    Dist,
-    Name,
-    Period,
-    PositiveCount,
-    PositiveSeconds,
-    Seconds,
-    config_error,
-)
 from .server import BusyClock, Server, Stop
 
 __all__ = [

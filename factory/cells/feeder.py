@@ -28,24 +28,14 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, model_validator
 
+from ..config import Config, Count, Dist, Fraction, Name, PositiveCount, PositiveReal, PositiveSeconds, config_error
 from ..sim.distributions import Exponential
 from ..sim.simulation import Simulation
 from ..sim.states import State
-from .config import (
-    Config,
-    Count,
-    Dist,
-    Fraction,
-    Name,
-    PositiveCount,
-    PositiveReal,
-    PositiveSeconds,
-    Route,
-    config_error,
-)
 from .failures import FailureModeConfig
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .queues import Queue
+from .routes import Route
 from .server import Server
 
 __all__ = ["BowlFeeder", "BowlFeederConfig", "HopperConfig", "JamConfig"]

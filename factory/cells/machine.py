@@ -19,9 +19,9 @@ import simpy
 from pydantic import Field
 from simpy import Interrupt
 
+from ..config import Dist
 from ..sim.simulation import Simulation
 from ..sim.states import State
-from .config import Dist
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import Queue
 from .server import Phase, Server, Stop

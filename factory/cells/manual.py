@@ -17,9 +17,9 @@ import simpy
 from pydantic import Field
 from simpy.resources.resource import Request
 
+from ..config import Config, Dist, Name, PositiveCount
 from ..sim.simulation import Simulation
 from ..sim.states import State
-from .config import Config, Dist, Name, PositiveCount
 from .failures import start_calendar
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import Queue

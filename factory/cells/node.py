@@ -16,21 +16,10 @@ from typing import Any, ClassVar, TypeVar
 
 from pydantic import Field, field_validator
 
+from ..config import Config, Count, Dist, Name, PositiveCount, Probability, config_error, show_value
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES
-from .config import (
-    Config,
-    Count,
-    Dist,
-    Name,
-    PositiveCount,
-    Probability,
-    Route,
-    RouteSpec,
-    config_error,
-    show_value,
-)
 from .failures import (
     CalendarConfig,
     FailureModeConfig,
@@ -41,6 +30,7 @@ from .failures import (
     start_maintenance,
 )
 from .queues import Inlet, Queue
+from .routes import Route, RouteSpec
 from .routing import Router, make_router
 from .server import Server
 

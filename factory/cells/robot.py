@@ -23,10 +23,10 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
+from ..config import Config, Dist, Name, PositiveCount, Probability
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
-from .config import Config, Dist, Name, PositiveCount, Probability
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import ModelError, Queue, TypedQueue
 from .server import Server

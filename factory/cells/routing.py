@@ -16,8 +16,8 @@ import numpy as np
 
 from ..sim.distributions import Uniform
 from ..sim.part import Part
-from .config import RouteSpec
 from .queues import ModelError
+from .routes import RouteSpec
 
 if TYPE_CHECKING:
     from .node import Node

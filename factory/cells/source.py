@@ -18,20 +18,12 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, field_validator, model_validator
 
+from ..config import Config, Dist, Name, PositiveCount, PositiveSeconds, Seconds, config_error
 from ..sim.distributions import Distribution
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES, State, StateTracker
-from .config import (
-    Config,
-    Dist,
-    Name,
-    PositiveCount,
-    PositiveSeconds,
-    Route,
-    Seconds,
-    config_error,
-)
 from .node import BuildContext, Node, NodeConfig, register_node_kind
+from .routes import Route
 
 __all__ = ["ScheduleEntry", "Source", "SourceConfig"]
 

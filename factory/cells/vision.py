@@ -16,10 +16,11 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
+from ..config import Dist, Name, Probability
 from ..sim.simulation import Simulation
-from .config import Dist, Name, Probability, RouteSpec
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import Queue
+from .routes import RouteSpec
 from .server import Server
 
 __all__ = ["Vision", "VisionConfig"]

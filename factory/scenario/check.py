@@ -13,8 +13,8 @@ from typing import Any, cast
 
 import networkx as nx
 
-from ..cells.config import RouteSpec
 from ..cells.node import NodeConfig
+from ..cells.routes import RouteSpec
 from ..sim.timeparse import format_duration
 from .schema import Scenario
 

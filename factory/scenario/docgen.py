@@ -23,13 +23,14 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
-from ..cells.config import Config, DocType, RouteSpec
 from ..cells.failures import CalendarConfig, CrewConfig, FailureModeConfig, MaintenanceConfig
 from ..cells.feeder import HopperConfig, JamConfig
 from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NODE_KINDS
 from ..cells.robot import GripperConfig, PickConfig
+from ..cells.routes import RouteSpec
 from ..cells.source import ScheduleEntry
+from ..config import Config, DocType
 from ..sim.distributions import Distribution
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
 

@@ -23,7 +23,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from ..cells.config import show_value
+from ..config import show_value
 from .check import Problem, check
 from .errors import ScenarioError, format_path
 from .expand import NODE_SECTIONS, ExpandError, Origin, expand

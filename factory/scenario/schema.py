@@ -14,10 +14,10 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_validator
 
-from ..cells.config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from ..cells.failures import CalendarConfig, CrewConfig
 from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NodeConfig, kinds_in
+from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from .expand import Origin
 from .locate import Path
 
