@@ -1,0 +1,223 @@
+"""The message bus: controllers talk to each other only through it.
+
+A controller (a path such as ``cim/area1``) attaches to the bus at its host on the
+plant network and registers a handler. ``send`` encodes the message, hands the
+bytes to the transport, and returns its :class:`Header`: (source path, per-source
+sequence, destination, type, send time, key expression). When the bytes reach the
+destination host, the delivery enters the simulation through **one admission step
+per simulated instant**: after every other event of that instant, the deliveries
+due are sorted by (delivery time, source path, per-source sequence), decoded
+from their bytes and handed to their handlers in that order. Nothing depends on
+arrival order or wall clock, so a transport that really moves the bytes (zenoh)
+can replace :class:`LocalBus` with bit-identical results.
+
+:class:`LocalBus` moves the bytes through the simulated :class:`PlantNetwork`
+(latency, bandwidth, cut links); without a network every delivery takes a fixed
+``latency_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import simpy
+
+from ..sim.simulation import Simulation
+from .messages import Message, decode
+from .topology import PlantNetwork
+
+__all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord"]
+
+#: Bytes of framing counted on top of a message's encoding (addresses, sequence, checksum).
+HEADER_BYTES = 64
+
+
+@dataclass(frozen=True)
+class Header:
+    """What travels with every message besides its body."""
+
+    source: str
+    dest: str
+    seq: int
+    msg_id: int
+    attempt: int
+    type: str
+    sent_s: float
+    key: str
+
+
+@dataclass(frozen=True)
+class Delivery:
+    """A message as its receiver gets it."""
+
+    header: Header
+    message: Message
+    delivered_s: float
+
+
+Handler = Callable[[Delivery], None]
+
+
+@dataclass
+class MessageRecord:
+    """The fate of one transmission (a row of the messages table)."""
+
+    seq: int
+    msg_id: int
+    attempt: int
+    source: str
+    dest: str
+    type: str
+    size_bytes: int
+    sent_s: float
+    delivered_s: float = math.nan
+    status: str = "in-flight"
+    link: str = ""
+
+    @property
+    def latency_s(self) -> float:
+        return self.delivered_s - self.sent_s
+
+
+class Bus:
+    """The interface every transport implements; see the module docstring.
+
+    Subclasses implement :meth:`transport`, which must eventually call
+    :meth:`arrive` (at the simulated delivery time) or :meth:`lost`.
+    """
+
+    def __init__(self, sim: Simulation, run: str = "run") -> None:
+        self.sim = sim
+        self.run = run
+        self.handlers: dict[str, Handler] = {}
+        self.hosts: dict[str, str] = {}
+        self.records: list[MessageRecord] = []
+        self._seq: dict[str, int] = {}
+        self._pending: dict[float, list[tuple[Header, bytes]]] = {}
+        self._armed: set[float] = set()
+
+    # -- endpoints -----------------------------------------------------------
+    def attach(self, path: str, handler: Handler, host: str | None = None) -> None:
+        """Deliver messages addressed to ``path`` to ``handler``; ``path`` runs on ``host``."""
+        if path in self.handlers:
+            raise ValueError(f"{path!r} is already attached to the bus")
+        self.handlers[path] = handler
+        self.hosts[path] = host or path
+
+    def key(self, dest: str, mtype: str) -> str:
+        """The key expression of a message: ``factory/<run>/<dest path>/<type>``."""
+        return f"factory/{self.run}/{dest}/{mtype}"
+
+    # -- sending -------------------------------------------------------------
+    def send(self, source: str, dest: str, msg: Message, *, msg_id: int | None = None, attempt: int = 0) -> Header:
+        """Send ``msg`` from ``source`` to ``dest``; ``msg_id`` marks a retry of an earlier send."""
+        if source not in self.handlers:
+            raise ValueError(f"{source!r} is not attached to the bus")
+        if dest not in self.handlers:
+            raise ValueError(f"{source}: no receiver {dest!r} on the bus")
+        seq = self._seq.get(source, 0)
+        self._seq[source] = seq + 1
+        header = Header(
+            source,
+            dest,
+            seq,
+            seq if msg_id is None else msg_id,
+            attempt,
+            msg.TYPE,
+            self.sim.now,
+            self.key(dest, msg.TYPE),
+        )
+        payload = msg.encode()
+        size = len(payload) + msg.payload_size() + HEADER_BYTES
+        record = MessageRecord(seq, header.msg_id, attempt, source, dest, msg.TYPE, size, header.sent_s)
+        self.records.append(record)
+        self.transport(header, payload, size, record)
+        return header
+
+    def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:  # pragma: no cover
+        """Move ``payload`` to ``header.dest``'s host; call :meth:`arrive` or :meth:`lost`."""
+        raise NotImplementedError
+
+    # -- receiving -----------------------------------------------------------
+    def arrive(self, header: Header, payload: bytes, record: MessageRecord) -> None:
+        """The bytes reached the destination host now; they are admitted this instant."""
+        now = self.sim.now
+        record.delivered_s = now
+        record.status = "delivered"
+        self._pending.setdefault(now, []).append((header, payload))
+        if now not in self._armed:
+            self._armed.add(now)
+            self._defer_admission()
+
+    def lost(self, record: MessageRecord, link: str) -> None:
+        """The message was dropped at ``link``."""
+        record.status = "dropped"
+        record.link = link
+
+    def _defer_admission(self) -> None:
+        ev = self.sim.event()
+        ev.callbacks.append(self._admission)
+        ev.succeed()
+
+    def _admission(self, _: simpy.Event) -> None:
+        env = self.sim.env
+        now = env.now
+        if env.peek() == now:  # other events of this instant first
+            self._defer_admission()
+            return
+        self._armed.discard(now)
+        due = self._pending.pop(now, [])
+        due.sort(key=lambda hp: (hp[0].source, hp[0].seq))
+        log = self.sim.recorder.log
+        for header, payload in due:
+            message = decode(payload)
+            log("deliver", header.dest, -1, f"{header.type} {header.source}#{header.seq}")
+            self.handlers[header.dest](Delivery(header, message, now))
+
+    # -- results -------------------------------------------------------------
+    def table(self) -> list[dict[str, Any]]:
+        """One row per transmission (see docs/results.md, messages)."""
+        return [
+            {
+                "seq": r.seq,
+                "msg_id": r.msg_id,
+                "attempt": r.attempt,
+                "source": r.source,
+                "dest": r.dest,
+                "type": r.type,
+                "size_bytes": r.size_bytes,
+                "sent_s": r.sent_s,
+                "delivered_s": r.delivered_s,
+                "latency_s": r.latency_s,
+                "status": r.status,
+                "link": r.link,
+            }
+            for r in self.records
+        ]
+
+
+class LocalBus(Bus):
+    """Delivers through the simulated plant network (or with a fixed latency without one)."""
+
+    def __init__(
+        self, sim: Simulation, network: PlantNetwork | None = None, run: str = "run", latency_s: float = 0.001
+    ) -> None:
+        super().__init__(sim, run)
+        self.network = network
+        self.latency_s = latency_s
+
+    def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
+        if self.network is None:
+            timer = self.sim.timeout(self.latency_s)
+            timer.callbacks.append(lambda _: self.arrive(header, payload, record))
+            return
+        self.network.transmit(
+            self.hosts[header.source],
+            self.hosts[header.dest],
+            size,
+            lambda: self.arrive(header, payload, record),
+            lambda link: self.lost(record, link),
+        )

@@ -1,0 +1,365 @@
+"""Typed plant messages modelled on ISA-95 / B2MML, with a stable serialisation.
+
+Every message type is a frozen dataclass with a ``TYPE`` (its name on the wire
+and in key expressions), a ``VERSION`` and an ``ACK`` flag (commands that the
+receiver acknowledges and the sender retries). The serialisation is canonical
+JSON — sorted keys, no spaces, floats written exactly (``repr``), UTF-8::
+
+    {"body":{...},"type":"work-order-release","v":1}
+
+so the same message always gives the same bytes, on every machine. Decoding is
+strict: a payload from outside that is not valid JSON, names an unknown type or
+version, lacks a field, has an extra one or a value of the wrong type raises a
+:class:`MessageError` that says which, never anything else.
+
+>>> m = CustomerOrder(order_id="O-1", variant="numeric-4line", options=("vibrate",), placed_s=0.0, due_s=7200.0)
+>>> m.encode()[:48]
+b'{"body":{"due_s":7200.0,"options":["vibrate"],"o'
+>>> decode(m.encode()) == m
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, TypeVar, Union, get_args, get_origin
+
+__all__ = [
+    "MESSAGE_TYPES",
+    "Ack",
+    "Alarm",
+    "CustomerOrder",
+    "Dispatch",
+    "InventoryUpdate",
+    "MaterialRequest",
+    "Message",
+    "MessageError",
+    "OperationComplete",
+    "OperationStart",
+    "ProductionPerformance",
+    "ProgramDownload",
+    "QualityResult",
+    "StatusReport",
+    "WorkOrderRelease",
+    "decode",
+    "register_message",
+]
+
+
+class MessageError(ValueError):
+    """A payload that is not a valid message; the text says what is wrong."""
+
+
+@dataclass(frozen=True)
+class Message:
+    """Base of all message types."""
+
+    TYPE: ClassVar[str] = ""
+    VERSION: ClassVar[int] = 1
+    #: Whether the receiver acknowledges it (and the sender retries until it does).
+    ACK: ClassVar[bool] = False
+
+    def body(self) -> dict[str, Any]:
+        """The fields as plain JSON data."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
+        return out
+
+    def encode(self) -> bytes:
+        """Canonical bytes of the message."""
+        doc = {"type": self.TYPE, "v": self.VERSION, "body": self.body()}
+        try:
+            return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode()
+        except ValueError as exc:
+            raise MessageError(f"{self.TYPE}: cannot encode ({exc})") from None
+
+    def payload_size(self) -> int:
+        """Bytes on the wire beyond the encoded message (a program's image, say)."""
+        return 0
+
+
+M = TypeVar("M", bound=type[Message])
+
+#: Message classes by ``TYPE``.
+MESSAGE_TYPES: dict[str, type[Message]] = {}
+_FIELDS: dict[type[Message], dict[str, tuple[Any, bool]]] = {}
+
+
+def register_message(cls: M) -> M:
+    """Class decorator: make ``cls`` decodable by its ``TYPE``."""
+    if not cls.TYPE:
+        raise ValueError(f"{cls.__name__} has no TYPE")
+    if cls.TYPE in MESSAGE_TYPES and MESSAGE_TYPES[cls.TYPE] is not cls:
+        raise ValueError(f"message type {cls.TYPE!r} is already registered")
+    hints = typing.get_type_hints(cls)
+    _FIELDS[cls] = {
+        f.name: (
+            hints[f.name],
+            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+        )
+        for f in dataclasses.fields(cls)
+    }
+    MESSAGE_TYPES[cls.TYPE] = cls
+    return cls
+
+
+def _check(value: Any, hint: Any, where: str) -> Any:
+    """``value`` converted to ``hint`` (lists to tuples), or a MessageError."""
+    origin = get_origin(hint)
+    if origin in (Union, types.UnionType):
+        options = get_args(hint)
+        if value is None and type(None) in options:
+            return None
+        errors = []
+        for opt in options:
+            if opt is type(None):
+                continue
+            try:
+                return _check(value, opt, where)
+            except MessageError as exc:
+                errors.append(str(exc))
+        raise MessageError(errors[0])
+    if origin is tuple:
+        if not isinstance(value, list):
+            raise MessageError(f"{where}: expected a list, got {type(value).__name__}")
+        (item, _) = get_args(hint)
+        return tuple(_check(v, item, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise MessageError(f"{where}: expected an object, got {type(value).__name__}")
+        _, vt = get_args(hint)
+        return {str(k): _check(v, vt, f"{where}.{k}") for k, v in value.items()}
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise MessageError(f"{where}: expected true or false, got {type(value).__name__}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MessageError(f"{where}: expected an integer, got {type(value).__name__}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise MessageError(f"{where}: expected a finite number, got {value!r}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise MessageError(f"{where}: expected a string, got {type(value).__name__}")
+        return value
+    raise MessageError(f"{where}: unsupported field type {hint!r}")  # pragma: no cover
+
+
+def decode(data: bytes | str) -> Message:
+    """The message in ``data`` (canonical JSON), validated field by field.
+
+    Raises:
+        MessageError: what is wrong with the payload.
+    """
+    try:
+        doc = json.loads(data)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise MessageError(f"not a message: invalid JSON ({exc})") from None
+    if not isinstance(doc, dict) or set(doc) != {"type", "v", "body"}:
+        raise MessageError('not a message: expected an object with "type", "v" and "body"')
+    kind, version, body = doc["type"], doc["v"], doc["body"]
+    cls = MESSAGE_TYPES.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise MessageError(f"unknown message type {kind!r} (expected one of: {', '.join(sorted(MESSAGE_TYPES))})")
+    if version != cls.VERSION or isinstance(version, bool):
+        raise MessageError(f"{kind}: unsupported schema version {version!r} (expected {cls.VERSION})")
+    if not isinstance(body, dict):
+        raise MessageError(f"{kind}: body must be an object")
+    fields = _FIELDS[cls]
+    for key in body:
+        if key not in fields:
+            raise MessageError(f"{kind}: unknown field {key!r} (expected: {', '.join(fields)})")
+    kwargs: dict[str, Any] = {}
+    for name, (hint, required) in fields.items():
+        if name not in body:
+            if required:
+                raise MessageError(f"{kind}: missing field {name!r}")
+            continue
+        kwargs[name] = _check(body[name], hint, f"{kind}.{name}")
+    return cls(**kwargs)
+
+
+# -- the message types --------------------------------------------------------
+@register_message
+@dataclass(frozen=True)
+class CustomerOrder(Message):
+    """A customer's order for one product (lot size one); B2MML SalesOrder."""
+
+    TYPE = "order"
+    order_id: str
+    variant: str
+    options: tuple[str, ...]
+    placed_s: float
+    due_s: float
+    priority: int = 0
+
+
+@register_message
+@dataclass(frozen=True)
+class WorkOrderRelease(Message):
+    """Shop-floor control (MRP) releases a work order to production; B2MML ProductionSchedule."""
+
+    TYPE = "work-order-release"
+    ACK = True
+    work_order_id: str
+    order_id: str
+    variant: str
+    process_plan: str
+    released_s: float
+    quantity: int = 1
+
+
+@register_message
+@dataclass(frozen=True)
+class Dispatch(Message):
+    """An area controller hands a cell the operations to do on a work order; B2MML ProductionRequest."""
+
+    TYPE = "dispatch"
+    ACK = True
+    work_order_id: str
+    cell: str
+    operations: tuple[str, ...]
+    programs: tuple[str, ...]
+
+
+@register_message
+@dataclass(frozen=True)
+class ProgramDownload(Message):
+    """A device program from the machine files; ``size_bytes`` of image travel with it."""
+
+    TYPE = "program-download"
+    ACK = True
+    device: str
+    program_id: str
+    version: int
+    size_bytes: int
+    checksum: str
+
+    def payload_size(self) -> int:
+        return self.size_bytes
+
+
+@register_message
+@dataclass(frozen=True)
+class OperationStart(Message):
+    """A device started an operation on a work order; B2MML OperationsEvent."""
+
+    TYPE = "operation-start"
+    work_order_id: str
+    device: str
+    operation: str
+    t_s: float
+
+
+@register_message
+@dataclass(frozen=True)
+class OperationComplete(Message):
+    """A device finished an operation: ``result`` is ``ok``, ``rework`` or ``scrap``."""
+
+    TYPE = "operation-complete"
+    work_order_id: str
+    device: str
+    operation: str
+    t_s: float
+    result: str = "ok"
+
+
+@register_message
+@dataclass(frozen=True)
+class StatusReport(Message):
+    """A controller's or device's state and counters; B2MML EquipmentInformation."""
+
+    TYPE = "status-report"
+    source: str
+    state: str
+    t_s: float
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+@register_message
+@dataclass(frozen=True)
+class Alarm(Message):
+    """Something needs attention: ``severity`` is ``info``, ``warning`` or ``critical``."""
+
+    TYPE = "alarm"
+    source: str
+    severity: str
+    code: str
+    text: str
+    t_s: float
+
+
+@register_message
+@dataclass(frozen=True)
+class QualityResult(Message):
+    """A vision or test result for a work order; B2MML QualityTestResult."""
+
+    TYPE = "quality-result"
+    work_order_id: str
+    station: str
+    test: str
+    passed: bool
+    t_s: float
+    value: float | None = None
+
+
+@register_message
+@dataclass(frozen=True)
+class ProductionPerformance(Message):
+    """A cell's production over a period; B2MML ProductionPerformance."""
+
+    TYPE = "production-performance"
+    source: str
+    period_start_s: float
+    period_end_s: float
+    produced: int
+    scrapped: int
+    reworked: int = 0
+
+
+@register_message
+@dataclass(frozen=True)
+class MaterialRequest(Message):
+    """A cell asks for material; B2MML MaterialRequest."""
+
+    TYPE = "material-request"
+    ACK = True
+    source: str
+    part_number: str
+    quantity: int
+    location: str
+
+
+@register_message
+@dataclass(frozen=True)
+class InventoryUpdate(Message):
+    """Material moved or was consumed; B2MML MaterialInformation (``delta`` parts, + in, - out)."""
+
+    TYPE = "inventory-update"
+    location: str
+    part_number: str
+    lot: str
+    delta: int
+    reason: str
+
+
+@register_message
+@dataclass(frozen=True)
+class Ack(Message):
+    """The acknowledgement of a command: ``status`` is ``ok`` or ``error``."""
+
+    TYPE = "ack"
+    of_source: str
+    of_id: int
+    status: str = "ok"
+    detail: str = ""
