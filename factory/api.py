@@ -39,7 +39,7 @@ import pandas as pd
 
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
-from .reports.kpis import line_kpis, station_table
+from .reports.kpis import MESSAGE_COLUMNS, line_kpis, message_kpis, message_summary, station_table
 from .scenario.build import Model, build
 from .scenario.loader import load
 from .scenario.schema import Scenario
@@ -106,6 +106,8 @@ class RunResult:
     events_logged: int
     wall_s: float
     event_level: str
+    messages: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(MESSAGE_COLUMNS)))
+    computers: pd.DataFrame = field(default_factory=pd.DataFrame)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
 
@@ -130,13 +132,16 @@ class RunResult:
                 "events_logged": self.events_logged,
                 "events_kept": self.event_level,
                 "wall_s": self.wall_s,
+                "messages_by_type": message_summary(self.messages, self.warmup_s, self.until_s)
+                .reset_index()
+                .to_dict(orient="records"),
                 "provenance": self.provenance,
             }
         )
 
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
-        """Write summary.json, stations.csv, timeseries.parquet, events.parquet and
-        parts.parquet into ``out_dir``. Each file is written atomically and
+        """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
+        parts.parquet, messages.parquet and computers.csv into ``out_dir``. Each file is written atomically and
         summary.json last, so a folder with summary.json is complete."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -144,6 +149,8 @@ class RunResult:
         write_with(out / "timeseries.parquet", lambda p: self.timeseries.to_parquet(p, index=False))
         write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
         write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
+        write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
+        write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
 
@@ -222,6 +229,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         wip_start=rec.wip_at_warmup if warmup_s > 0 else 0,
         wip_end=len(rec.live),
     )
+    messages = pd.DataFrame(model.bus.table() if model.bus else [], columns=list(MESSAGE_COLUMNS))
+    messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
+    kpis.update(message_kpis(messages, warmup_s, until_s))
+    computers = pd.DataFrame([c.stats() for c in model.computers.values()])
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
@@ -263,6 +274,8 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         events_logged=rec.n_events,
         wall_s=wall,
         event_level=rec.level,
+        messages=messages,
+        computers=computers,
         provenance=provenance,
         _digest=rec.digest(),
     )

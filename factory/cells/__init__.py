@@ -9,6 +9,7 @@ Each node kind registers itself in :data:`NODE_KINDS` (see
 from ..config import Config
 from .assembly import Assembly, AssemblyConfig
 from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
+from .control import DeviceController, Recipe, begin_operation
 from .conveyor import Conveyor, ConveyorConfig
 from .failures import (
     CalendarConfig,
@@ -54,6 +55,7 @@ __all__ = [
     "Conveyor",
     "ConveyorConfig",
     "CrewConfig",
+    "DeviceController",
     "DowntimeConfig",
     "EquipmentConfig",
     "EquipmentNode",
@@ -75,6 +77,7 @@ __all__ = [
     "OperatorPoolConfig",
     "PickConfig",
     "Queue",
+    "Recipe",
     "RepairCrews",
     "Robot",
     "RobotConfig",
@@ -89,6 +92,7 @@ __all__ = [
     "TypedQueue",
     "Vision",
     "VisionConfig",
+    "begin_operation",
     "breakdown",
     "kinds_in",
     "register_node_kind",

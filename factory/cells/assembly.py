@@ -20,6 +20,7 @@ from ..config import Dist, Name, PositiveCount, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
+from .control import begin_operation
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import TypedQueue
 from .server import Server
@@ -105,12 +106,16 @@ class Assembly(EquipmentNode):
             kit = cast(list[Part], got.value)
             base = next(p for p in kit if p.type == base_type)
             server.part = base
+            if self.controller is not None:
+                yield from begin_operation(self, server, base)
             log("start", server.path, base.id, "")
             for p in kit:
                 if p is not base:
                     consume_into(self, base, p)
                     self.n_consumed += 1
             ok = yield from server.work(base, self._process())
+            if self.controller is not None:
+                self.controller.completed(self, server, base, ok)
             if ok:
                 base.type = output
                 self.apply_quality(base)

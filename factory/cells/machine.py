@@ -22,6 +22,7 @@ from simpy import Interrupt
 from ..config import Dist
 from ..sim.simulation import Simulation
 from ..sim.states import State
+from .control import begin_operation
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import Queue
 from .server import Phase, Server, Stop
@@ -68,6 +69,8 @@ class Machine(EquipmentNode):
             if part is None:
                 part = yield from server.acquire(queue)
             server.part = part
+            if self.controller is not None:
+                yield from begin_operation(self, server, part)
             if self._setup is not None and last_type is not None and part.type != last_type:
                 yield from server.work(part, self._setup(), State.SETUP)
             last_type = part.type
@@ -87,6 +90,8 @@ class Machine(EquipmentNode):
                     server.clear_interrupt()
                     stop = cast(Stop, exc.cause)
                     ok = yield from server.work_interrupted(part, duration, env.now - t0, stop)
+            if self.controller is not None:
+                self.controller.completed(self, server, part, ok)
             if ok:
                 self.apply_quality(part)
                 inlet = router(part).inlet

@@ -20,6 +20,7 @@ from simpy.resources.resource import Request
 from ..config import Config, Dist, Name, PositiveCount
 from ..sim.simulation import Simulation
 from ..sim.states import State
+from .control import begin_operation
 from .failures import start_calendar
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import Queue
@@ -82,10 +83,14 @@ class Manual(EquipmentNode):
         while True:
             part = yield from server.acquire(self.queue)
             server.part = part
+            if self.controller is not None:
+                yield from begin_operation(self, server, part)
             req = cast(Request, (yield from server.wait_for(pool.request, _cancel_request, State.STARVED)))
             log("start", server.path, part.id, "")
             ok = yield from server.work(part, self._process())
             pool.release(req)
+            if self.controller is not None:
+                self.controller.completed(self, server, part, ok)
             if ok:
                 self.apply_quality(part)
                 assert self.router is not None

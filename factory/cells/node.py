@@ -20,6 +20,7 @@ from ..config import Config, Count, Dist, Name, PositiveCount, Probability, conf
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES
+from .control import DeviceController
 from .failures import (
     CalendarConfig,
     FailureModeConfig,
@@ -262,6 +263,8 @@ class EquipmentNode(Node):
         super().__init__(sim, config, ctx)
         n = getattr(config, "servers", 1) if n_servers is None else n_servers
         self.servers = [self.make_server(i) for i in range(n)]
+        #: The controller that commands this device (see :mod:`factory.cells.control`), if any.
+        self.controller: DeviceController | None = None
         sim.recorder.register_equipment(self.path, [s.tracker for s in self.servers])
         rate = getattr(config, "defect_rate", 0.0)
         self._quality = sim.stream(f"{self.path}/quality") if rate > 0 else None

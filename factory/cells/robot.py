@@ -27,6 +27,7 @@ from ..config import Config, Dist, Name, PositiveCount, Probability
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
+from .control import begin_operation
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import ModelError, Queue, TypedQueue
 from .server import Server
@@ -154,6 +155,8 @@ class Robot(EquipmentNode):
                 part = yield from server.acquire(queue, ptype)
                 if base is None:
                     server.part = part
+                    if self.controller is not None:
+                        yield from begin_operation(self, server, part)
                     log("start", server.path, part.id, "")
                 while True:
                     outcome = self._grip()
@@ -167,6 +170,8 @@ class Robot(EquipmentNode):
                     ok = False
                 if not ok:
                     if base is None:  # the base is gone: start the unit over
+                        if self.controller is not None:
+                            self.controller.completed(self, server, part, False)
                         server.part = None
                         i = 0
                     continue  # pick another part of this type
@@ -179,8 +184,12 @@ class Robot(EquipmentNode):
             if self._process is not None:
                 ok = yield from server.work(base, self._process())
                 if not ok:
+                    if self.controller is not None:
+                        self.controller.completed(self, server, base, False)
                     server.part = None
                     continue
+            if self.controller is not None:
+                self.controller.completed(self, server, base, True)
             if output is not None:
                 base.type = output
             self.apply_quality(base)

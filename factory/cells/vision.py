@@ -18,6 +18,7 @@ from pydantic import Field
 
 from ..config import Dist, Name, Probability
 from ..sim.simulation import Simulation
+from .control import begin_operation
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import Queue
 from .routes import RouteSpec
@@ -88,12 +89,18 @@ class Vision(EquipmentNode):
         while True:
             part = yield from server.acquire(self.queue)
             server.part = part
+            if self.controller is not None:
+                yield from begin_operation(self, server, part)
             log("start", server.path, part.id, "")
             ok = yield from server.work(part, self._process())
+            if self.controller is not None:
+                self.controller.completed(self, server, part, ok)
             if ok:
                 outcome = self._judge(part.defective)
                 self.outcomes[outcome] += 1
                 log("inspect", server.path, part.id, outcome)
+                if self.controller is not None:
+                    self.controller.inspected(self, part, outcome)
                 if outcome in ("passed", "escaped"):
                     assert self.router is not None
                     yield from server.deliver(part, self.router(part))

@@ -277,13 +277,14 @@ class OperationComplete(Message):
 @register_message
 @dataclass(frozen=True)
 class StatusReport(Message):
-    """A controller's or device's state and counters; B2MML EquipmentInformation."""
+    """A controller's or device's state (since ``since_s``) and counters; B2MML EquipmentInformation."""
 
     TYPE = "status-report"
     source: str
     state: str
     t_s: float
     counts: dict[str, int] = field(default_factory=dict)
+    since_s: float | None = None
 
 
 @register_message
@@ -302,7 +303,11 @@ class Alarm(Message):
 @register_message
 @dataclass(frozen=True)
 class QualityResult(Message):
-    """A vision or test result for a work order; B2MML QualityTestResult."""
+    """A vision or test result for a work order or a part; B2MML QualityTestResult.
+
+    ``result`` is a textual result (what a recognition found, a fault code);
+    ``value`` a measured one.
+    """
 
     TYPE = "quality-result"
     work_order_id: str
@@ -311,6 +316,7 @@ class QualityResult(Message):
     passed: bool
     t_s: float
     value: float | None = None
+    result: str = ""
 
 
 @register_message

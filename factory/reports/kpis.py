@@ -19,7 +19,32 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["SHARE_COLUMNS", "STATION_COLUMNS", "line_kpis", "station_table", "wip_integral_from_parts"]
+__all__ = [
+    "MESSAGE_COLUMNS",
+    "SHARE_COLUMNS",
+    "STATION_COLUMNS",
+    "line_kpis",
+    "message_kpis",
+    "message_summary",
+    "station_table",
+    "wip_integral_from_parts",
+]
+
+#: Columns of the messages table (one row per transmission).
+MESSAGE_COLUMNS = (
+    "seq",
+    "msg_id",
+    "attempt",
+    "source",
+    "dest",
+    "type",
+    "size_bytes",
+    "sent_s",
+    "delivered_s",
+    "latency_s",
+    "status",
+    "link",
+)
 
 _STATES = (
     "productive",
@@ -162,3 +187,50 @@ def station_table(raw: pd.DataFrame, span_s: float) -> pd.DataFrame:
             out[col] = df[col]
     out.index.name = "station"
     return out
+
+
+def _sent_in_window(messages: pd.DataFrame, warmup_s: float, until_s: float) -> pd.DataFrame:
+    if messages.empty:
+        return messages
+    sent = messages["sent_s"].astype(float)
+    return messages[(sent >= warmup_s) & (sent < until_s)]
+
+
+def message_summary(messages: pd.DataFrame, warmup_s: float, until_s: float) -> pd.DataFrame:
+    """Per message type, over transmissions sent in the window: counts and latency (s).
+
+    Columns: ``sent``, ``delivered``, ``dropped``, ``in_flight`` (not delivered by the
+    end), ``latency_mean_s``, ``latency_p95_s``, ``latency_max_s``.
+    """
+    cols = ["sent", "delivered", "dropped", "in_flight", "latency_mean_s", "latency_p95_s", "latency_max_s"]
+    win = _sent_in_window(messages, warmup_s, until_s)
+    rows = {}
+    for mtype, g in sorted(win.groupby("type"), key=lambda kv: str(kv[0])) if not win.empty else []:
+        lat = g.loc[g["status"] == "delivered", "latency_s"].to_numpy(dtype=float)
+        rows[mtype] = {
+            "sent": len(g),
+            "delivered": int((g["status"] == "delivered").sum()),
+            "dropped": int((g["status"] == "dropped").sum()),
+            "in_flight": int((g["status"] == "in-flight").sum()),
+            "latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
+            "latency_p95_s": float(np.percentile(lat, 95)) if len(lat) else math.nan,
+            "latency_max_s": float(lat.max()) if len(lat) else math.nan,
+        }
+    out = pd.DataFrame.from_dict(rows, orient="index", columns=cols)
+    out.index.name = "type"
+    return out
+
+
+def message_kpis(messages: pd.DataFrame, warmup_s: float, until_s: float) -> dict[str, Any]:
+    """Totals over transmissions sent in the window."""
+    win = _sent_in_window(messages, warmup_s, until_s)
+    if win.empty:
+        return {"messages_sent": 0, "messages_delivered": 0, "messages_dropped": 0, "message_latency_mean_s": math.nan}
+    delivered = win["status"] == "delivered"
+    lat = win.loc[delivered, "latency_s"].to_numpy(dtype=float)
+    return {
+        "messages_sent": len(win),
+        "messages_delivered": int(delivered.sum()),
+        "messages_dropped": int((win["status"] == "dropped").sum()),
+        "message_latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
+    }

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, field
 
 import simpy
 
 from ..cells.failures import RepairCrews
 from ..cells.node import NODE_KINDS, BuildContext, Node
+from ..cim.computers import COMPUTER_KINDS, CimContext, Computer
+from ..cim.machine_files import MachineFiles
+from ..network.bus import Bus, LocalBus
+from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
 from .schema import Scenario
 
@@ -16,23 +21,32 @@ __all__ = ["Model", "build"]
 
 @dataclass
 class Model:
-    """A built model: the simulation, its scenario and its nodes by name."""
+    """A built model: the simulation, its scenario, its nodes and its control system."""
 
     sim: Simulation
     scenario: Scenario
     nodes: dict[str, Node]
     crews: RepairCrews
+    computers: dict[str, Computer] = field(default_factory=dict)
+    bus: Bus | None = None
+    network: PlantNetwork | None = None
 
     def node(self, name: str) -> Node:
         """The node called ``name``."""
         return self.nodes[name]
 
 
-def build(scenario: Scenario, sim: Simulation) -> Model:
-    """Create and wire every node of ``scenario`` on ``sim`` and start their processes.
+def _run_key(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_-]+", "-", name).strip("-") or "run"
+
+
+def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None) -> Model:
+    """Create and wire every node and computer of ``scenario`` on ``sim`` and start them.
 
     Nodes are created, connected and started in file order (sources, stations,
-    sinks), so the model is the same for the same scenario.
+    sinks), then the computers, so the model is the same for the same scenario.
+    A scenario with computers gets a plant network and a bus (``bus``, or a
+    :class:`LocalBus` over the network).
     """
     crews = RepairCrews(sim.env, scenario.crews)
     ctx = BuildContext(
@@ -51,6 +65,18 @@ def build(scenario: Scenario, sim: Simulation) -> Model:
         nodes[cfg.name] = cls(sim, cfg, ctx)
     for node in nodes.values():
         node.connect(nodes)
+    model = Model(sim, scenario, nodes, crews)
+    if scenario.has_control_system:
+        network = PlantNetwork(sim, scenario.network)
+        model.network = network
+        model.bus = bus if bus is not None else LocalBus(sim, network, run=_run_key(scenario.name))
+        cim = CimContext(model.bus, network, nodes, MachineFiles.of(scenario.programs))
+        for ccfg in scenario.computers:
+            COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
+        model.computers = cim.computers
+        network.start()
     for node in nodes.values():
         node.start()
-    return Model(sim, scenario, nodes, crews)
+    for computer in model.computers.values():
+        computer.start()
+    return model

@@ -13,7 +13,7 @@ from typing import Any, cast
 
 import networkx as nx
 
-from ..cells.node import NodeConfig
+from ..cells.node import NODE_KINDS, NodeConfig
 from ..cells.routes import RouteSpec
 from ..sim.timeparse import format_duration
 from .schema import Scenario
@@ -55,6 +55,9 @@ def check(scn: Scenario) -> list[Problem]:
         _check_routes,
         _check_flow,
         _check_types,
+        _check_computers,
+        _check_programs,
+        _check_network,
     ):
         problems.extend(check_fn(scn))
         if problems:
@@ -232,24 +235,29 @@ def _check_flow(scn: Scenario) -> Iterator[Problem]:
     yield Problem(section, i, ("to",), msg)
 
 
-def _check_types(scn: Scenario) -> Iterator[Problem]:
-    """Propagate part types through the graph; check what each node receives."""
-    nodes = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
-    arriving: dict[str, set[str]] = {n: set() for n in nodes}
-    for name, (_, _, cfg) in nodes.items():
-        arriving[name] |= cfg.creates()
+def arriving_types(scn: Scenario) -> dict[str, set[str]]:
+    """The part types that can reach each node (a fixpoint over the flow graph)."""
+    nodes = {cfg.name: cfg for _, _, cfg in _nodes(scn)}
+    arriving: dict[str, set[str]] = {n: set(cfg.creates()) for n, cfg in nodes.items()}
     changed = True
     rounds = 0
     while changed and rounds < 10 * len(nodes) + 10:
         changed = False
         rounds += 1
-        for name, (_, _, cfg) in nodes.items():
+        for name, cfg in nodes.items():
             out = cfg.output_types(arriving[name])
             for spec in cfg.route_specs().values():
                 for ptype, target in _deliveries(spec, out):
                     if target in arriving and ptype not in arriving[target]:
                         arriving[target].add(ptype)
                         changed = True
+    return arriving
+
+
+def _check_types(scn: Scenario) -> Iterator[Problem]:
+    """Propagate part types through the graph; check what each node receives."""
+    nodes = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
+    arriving = arriving_types(scn)
     for name, (section, i, cfg) in nodes.items():
         out = cfg.output_types(arriving[name])
         for key, spec in cfg.route_specs().items():
@@ -308,3 +316,80 @@ def _deliveries(spec: RouteSpec, types: set[str]) -> Iterator[tuple[str, str]]:
     for ptype in sorted(types):
         for target in spec.targets:
             yield ptype, target
+
+
+def _check_computers(scn: Scenario) -> Iterator[Problem]:
+    nodes = {cfg.name: (section, cfg) for section, _, cfg in _nodes(scn)}
+    computers = {c.name for c in scn.computers}
+    seen: dict[str, int] = {}
+    controlled: dict[str, str] = {}
+    for i, comp in enumerate(scn.computers):
+        if comp.name in seen:
+            yield Problem(
+                "computers", i, ("name",), f"duplicate computer {comp.name!r} (already computers[{seen[comp.name]}])"
+            )
+            continue
+        seen[comp.name] = i
+        for key, kind, name in comp.references():
+            if kind == "device":
+                found = nodes.get(name)
+                if found is None:
+                    yield Problem("computers", i, key, f"unknown device {name!r} (expected a station name)")
+                elif not NODE_KINDS[found[0], getattr(found[1], "kind", "")].equipment:
+                    yield Problem("computers", i, key, f"{name!r} has no servers to command (expected a station)")
+                elif name in controlled:
+                    yield Problem("computers", i, key, f"{name!r} is already controlled by {controlled[name]!r}")
+                else:
+                    controlled[name] = comp.name
+            elif kind == "area" and name not in scn.network.areas:
+                listed = ", ".join(sorted(scn.network.areas)) or "none defined"
+                yield Problem("computers", i, key, f"unknown network area {name!r} (expected one of: {listed})")
+            elif kind == "computer" and name not in computers:
+                listed = ", ".join(sorted(computers))
+                yield Problem("computers", i, key, f"unknown computer {name!r} (expected one of: {listed})")
+            elif kind == "controlled" and name not in comp.controls:
+                yield Problem(
+                    "computers", i, key, f"{name!r} is not among the devices it controls (expected in `controls`)"
+                )
+
+
+def _check_programs(scn: Scenario) -> Iterator[Problem]:
+    nodes = {cfg.name for _, _, cfg in _nodes(scn)}
+    have = {(p.device, p.part) for p in scn.programs}
+    for i, prog in enumerate(scn.programs):
+        if prog.device not in nodes:
+            yield Problem(
+                None, None, ("programs", i, "device"), f"unknown device {prog.device!r} (expected a station name)"
+            )
+    arriving = arriving_types(scn)
+    for i, comp in enumerate(scn.computers):
+        for device, ptype, key in comp.programs_needed(arriving):
+            if (device, ptype) not in have:
+                yield Problem(
+                    "computers",
+                    i,
+                    key,
+                    f"no program for part {ptype!r} on {device!r} in the machine files "
+                    f"(expected a [[programs]] table with device = {device!r}, part = {ptype!r})",
+                )
+
+
+def host_links(scn: Scenario) -> set[str]:
+    """Names of the links of the plant network the scenario's computers make."""
+    links = {f"network/{area}-backbone" for area in scn.network.areas}
+    for comp in scn.computers:
+        links.add(f"network/{comp.name}-{comp.area}" if comp.area else f"network/backbone-{comp.name}")
+    return links
+
+
+def _check_network(scn: Scenario) -> Iterator[Problem]:
+    links = host_links(scn)
+    for i, outage in enumerate(scn.network.outages):
+        if outage.link not in links:
+            listed = ", ".join(sorted(links)) or "none (no computers)"
+            yield Problem(
+                None,
+                None,
+                ("network", "outages", i, "link"),
+                f"unknown link {outage.link!r} (expected one of: {listed})",
+            )

@@ -30,7 +30,10 @@ from ..cells.node import NODE_KINDS
 from ..cells.robot import GripperConfig, PickConfig
 from ..cells.routes import RouteSpec
 from ..cells.source import ScheduleEntry
+from ..cim.computers import COMPUTER_KINDS, CrashConfig
+from ..cim.machine_files import ProgramConfig
 from ..config import Config, DocType
+from ..network.topology import AreaConfig, LinkConfig, NetworkConfig, OutageConfig
 from ..sim.distributions import Distribution
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
 
@@ -48,6 +51,10 @@ SUBTABLES: tuple[type[Config], ...] = (
     GripperConfig,
     JamConfig,
     HopperConfig,
+    CrashConfig,
+    AreaConfig,
+    LinkConfig,
+    OutageConfig,
 )
 
 
@@ -148,6 +155,10 @@ def render_reference() -> str:
             cls = NODE_KINDS[(section, kind)]
             default = " (the default kind)" if kind == DEFAULT_KINDS[section] else ""
             lines += _table(cls.config_type, f"`[[{section}]]` kind `{kind}`{default}")
+    lines += _table(NetworkConfig, "`[network]`")
+    for kind in sorted(COMPUTER_KINDS):
+        lines += _table(COMPUTER_KINDS[kind].config_type, f"`[[computers]]` kind `{kind}`")
+    lines += _table(ProgramConfig, "`[[programs]]`")
     lines += ["## Sub-tables", ""]
     for model in SUBTABLES:
         lines += _table(model, model.doc_title)

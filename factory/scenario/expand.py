@@ -21,7 +21,8 @@ from typing import Any
 
 __all__ = ["NODE_SECTIONS", "ExpandError", "Origin", "expand"]
 
-NODE_SECTIONS = ("sources", "stations", "sinks")
+#: Sections whose tables may use templates and repeats.
+NODE_SECTIONS = ("sources", "stations", "sinks", "computers")
 
 
 class ExpandError(ValueError):

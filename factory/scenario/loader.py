@@ -86,6 +86,9 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         crews=dict(validated.crews),  # type: ignore[attr-defined]
         calendars=dict(validated.calendars),  # type: ignore[attr-defined]
         operators=dict(validated.operators),  # type: ignore[attr-defined]
+        network=validated.network,  # type: ignore[attr-defined]
+        computers=tuple(validated.computers),  # type: ignore[attr-defined]
+        programs=tuple(validated.programs),  # type: ignore[attr-defined]
         path=path,
         sha256=sha256 if sha256 is not None else hashlib.sha256(text.encode()).hexdigest(),
         document=doc,
@@ -359,6 +362,8 @@ def _message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
     if kind == "union_tag_invalid":
         tags = str(ctx.get("expected_tags", "")).replace("'", "")
         actual = err.get("input", {}).get("kind") if isinstance(err.get("input"), dict) else ctx.get("tag")
+        if actual is None:
+            return f"missing (expected one of: {tags})", ["kind"]
         return f"got {show_value(actual)} (expected one of: {tags})", ["kind"]
     if kind == "literal_error":
         return f"got {got} (expected {ctx.get('expected')})", []

@@ -17,7 +17,10 @@ from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_v
 from ..cells.failures import CalendarConfig, CrewConfig
 from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NodeConfig, kinds_in
+from ..cim.computers import COMPUTER_KINDS, ComputerConfig
+from ..cim.machine_files import ProgramConfig
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
+from ..network.topology import NetworkConfig
 from .expand import Origin
 from .locate import Path
 
@@ -95,7 +98,15 @@ def scenario_model() -> type[BaseModel]:
     }
     for section in ("sources", "stations", "sinks"):
         fields[section] = (list[_section_type(section)], Field(default_factory=list))  # type: ignore[misc]
+    fields["network"] = (NetworkConfig, Field(default_factory=NetworkConfig))
+    fields["computers"] = (list[_computer_type()], Field(default_factory=list))  # type: ignore[misc]
+    fields["programs"] = (list[ProgramConfig], Field(default_factory=list))
     return create_model("ScenarioDocument", __base__=Config, **fields)
+
+
+def _computer_type() -> Any:
+    members = tuple(Annotated[cls.config_type, Tag(kind)] for kind, cls in sorted(COMPUTER_KINDS.items()))
+    return Annotated[Union[members], Discriminator(_kind_of(""))]  # noqa: UP007
 
 
 @dataclass(frozen=True)
@@ -107,6 +118,9 @@ class Scenario:
         results: the `[results]` table.
         sources, stations, sinks: node configurations, in file order (repeats expanded).
         crews, calendars, operators: shared resources by name.
+        network: the plant network (`[network]`).
+        computers: the control system's computers (`[[computers]]`), in file order.
+        programs: the machine files (`[[programs]]`).
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
         document: the expanded, validated document (plain data).
@@ -120,6 +134,9 @@ class Scenario:
     crews: dict[str, CrewConfig]
     calendars: dict[str, CalendarConfig]
     operators: dict[str, OperatorPoolConfig]
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    computers: tuple[ComputerConfig, ...] = ()
+    programs: tuple[ProgramConfig, ...] = ()
     path: str = "<memory>"
     sha256: str = ""
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
@@ -129,6 +146,11 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.meta.name
+
+    @property
+    def has_control_system(self) -> bool:
+        """Whether the scenario declares computers (and so a bus and a network)."""
+        return bool(self.computers)
 
     def nodes(self) -> list[tuple[str, int, NodeConfig]]:
         """Every node configuration as (section, index, config), in build order."""

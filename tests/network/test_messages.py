@@ -71,7 +71,7 @@ def test_bytes_do_not_depend_on_field_or_dict_order() -> None:
     assert a.encode() == b.encode()
     assert (
         a.encode()
-        == b'{"body":{"counts":{"a":1,"b":2},"source":"x","state":"up","t_s":1.5},"type":"status-report","v":1}'
+        == b'{"body":{"counts":{"a":1,"b":2},"since_s":null,"source":"x","state":"up","t_s":1.5},"type":"status-report","v":1}'
     )
 
 

@@ -1,0 +1,221 @@
+"""Computers of the control system: simulated entities with a role, a host and failures.
+
+Each computer is declared in ``[[computers]]`` with a ``kind`` (its role), the
+network ``area`` it sits in (none: on the backbone) and the devices it
+``controls`` through the cell's local I/O. It attaches to the bus at its host
+``cim/<name>`` and talks to other computers only through it. A computer may
+**crash** (``crashes = { ttf = ..., ttr = ... }``): while it is down it hears
+nothing (messages to it are lost, so senders retry and give up), and the devices
+it controls stop (booked as down, failure mode ``controller:<name>``).
+
+New roles register with :func:`register_computer_kind`; the scenario schema picks
+them up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, TypeVar
+
+import simpy
+from pydantic import Field
+
+from ..cells.control import DeviceController
+from ..cells.node import EquipmentNode, Node
+from ..cells.server import Stop
+from ..config import Config, Count, Dist, Name, PositiveSeconds
+from ..network.bus import Bus, Delivery
+from ..network.endpoint import Endpoint
+from ..network.messages import Message
+from ..network.topology import PlantNetwork
+from ..sim.simulation import Simulation
+from .machine_files import MachineFiles
+
+__all__ = [
+    "COMPUTER_KINDS",
+    "CimContext",
+    "Computer",
+    "ComputerConfig",
+    "CrashConfig",
+    "register_computer_kind",
+]
+
+
+class CrashConfig(Config):
+    """How often a computer crashes and how long it takes to bring it back."""
+
+    doc_title = "crashes"
+
+    ttf: Dist = Field(description="Time between crashes, seconds (distribution).")
+    ttr: Dist = Field(description="Time to restart, seconds (distribution).")
+
+
+class ComputerConfig(Config):
+    """Fields every computer has."""
+
+    name: Name = Field(description="Unique name; the computer's path is `cim/<name>`.")
+    area: Name | None = Field(
+        None, description="Network area it is attached to (`[network.areas.<name>]`); none = backbone."
+    )
+    controls: list[Name] = Field(default_factory=list, description="Devices (stations) it commands through local I/O.")
+    model: str = Field("", description="The machine, for the record (`HP A400`, `Stratus XA2000`, ...).")
+    crashes: CrashConfig | None = Field(None, description="Crashes and restarts (see *crashes*).")
+    ack_timeout: PositiveSeconds = Field(
+        0.5, description="Time to wait for an acknowledgement before a retry, seconds."
+    )
+    retries: Count = Field(3, description="Retries of an unacknowledged command before giving up.")
+
+    def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
+        """(key path, ``device``/``computer``/``area``, name) this table refers to."""
+        refs: list[tuple[tuple[str | int, ...], str, str]] = [
+            (("controls", i), "device", d) for i, d in enumerate(self.controls)
+        ]
+        if self.area is not None:
+            refs.append((("area",), "area", self.area))
+        return refs
+
+    def programs_needed(self, arriving: Mapping[str, set[str]]) -> list[tuple[str, str, tuple[str | int, ...]]]:
+        """(device, part type, key path of the reason) for each program the machine files must have,
+        given the part types that can reach each node."""
+        return []
+
+
+@dataclass
+class CimContext:
+    """What computers get when the model is built."""
+
+    bus: Bus
+    network: PlantNetwork
+    nodes: Mapping[str, Node]
+    machine_files: MachineFiles
+    computers: dict[str, Computer] = field(default_factory=dict)
+
+
+class Computer(DeviceController):
+    """Base of all computers; subclasses set ``kind`` and ``config_type`` and handle messages."""
+
+    kind: ClassVar[str] = ""
+    config_type: ClassVar[type[ComputerConfig]] = ComputerConfig
+
+    def __init__(self, sim: Simulation, config: ComputerConfig, ctx: CimContext) -> None:
+        self.sim = sim
+        self.config = config
+        self.ctx = ctx
+        self.name = config.name
+        self.path = f"cim/{config.name}"
+        self.up = True
+        self.n_crashes = 0
+        self.down_s = 0.0
+        self.down_since: float | None = None
+        sim.register(self.path, self)
+        ctx.network.add_host(self.path, config.area)
+        self.endpoint = Endpoint(
+            ctx.bus, self.path, self._deliver, host=self.path, ack_timeout_s=config.ack_timeout, retries=config.retries
+        )
+        self.devices: list[EquipmentNode] = []
+        for name in config.controls:
+            device = ctx.nodes[name]
+            if not isinstance(device, EquipmentNode):
+                raise ValueError(f"{self.path}: {name!r} is not a device with servers")
+            if device.controller is not None:
+                raise ValueError(f"{self.path}: {name!r} is already controlled")
+            device.controller = self
+            self.devices.append(device)
+        ctx.computers[config.name] = self
+
+    # -- messages ------------------------------------------------------------
+    def send(self, dest: str, message: Message) -> simpy.Event:
+        """Send ``message`` to computer ``dest`` (a name) over the bus."""
+        return self.endpoint.send(f"cim/{dest}", message)
+
+    def _deliver(self, delivery: Delivery) -> None:
+        if self.up:
+            self.on_message(delivery)
+
+    def on_message(self, delivery: Delivery) -> None:
+        """A message for this computer arrived (only while it is up)."""
+
+    # -- life cycle ----------------------------------------------------------
+    def start(self) -> None:
+        """Start the computer's processes (crashes)."""
+        if self.config.crashes is not None:
+            self.sim.process(self._crashes(self.config.crashes))
+
+    def _crashes(self, cfg: CrashConfig) -> Generator[simpy.Event, Any, None]:
+        ttf = cfg.ttf.sampler(self.sim.stream(f"{self.path}/crashes/ttf"))
+        ttr = cfg.ttr.sampler(self.sim.stream(f"{self.path}/crashes/ttr"))
+        while True:
+            yield self.sim.timeout(ttf())
+            self.crash()
+            t0 = self.sim.now
+            yield self.sim.timeout(ttr())
+            self.down_s += self.sim.now - t0
+            self.restart()
+
+    def crash(self) -> None:
+        """The computer goes down: it hears nothing and its devices stop."""
+        if not self.up:
+            return
+        self.up = False
+        self.endpoint.alive = False
+        self.n_crashes += 1
+        self.down_since = self.sim.now
+        self.sim.recorder.log("crash", self.path)
+        stop = Stop("failure", f"controller:{self.name}")
+        for device in self.devices:
+            for server in device.servers:
+                server.add_stop(stop, in_repair=True)
+                server.log_event("fail", stop.mode)
+
+    def restart(self) -> None:
+        """The computer is back (its state kept on disk survives)."""
+        if self.up:
+            return
+        self.up = True
+        self.endpoint.alive = True
+        self.sim.recorder.log("restart", self.path)
+        since = self.down_since if self.down_since is not None else self.sim.now
+        self.down_since = None
+        stop = Stop("failure", f"controller:{self.name}")
+        for device in self.devices:
+            for server in device.servers:
+                server.end_repair()
+                server.log_event("repair", stop.mode)
+                server.remove_stop(stop)
+        self.on_restart(since)
+
+    def on_restart(self, down_since: float) -> None:
+        """Hook: the computer is back after being down since ``down_since`` (seconds)."""
+
+    def stats(self) -> dict[str, Any]:
+        """A row of the computers table."""
+        return {
+            "computer": self.name,
+            "path": self.path,
+            "kind": self.kind,
+            "model": self.config.model,
+            "area": self.config.area or "backbone",
+            "devices": len(self.devices),
+            "crashes": self.n_crashes,
+            "down_s": self.down_s,
+            "retries": self.endpoint.n_retries,
+            "given_up": self.endpoint.n_given_up,
+            "duplicates": self.endpoint.n_duplicates,
+        }
+
+
+C = TypeVar("C", bound=type[Computer])
+
+#: Registered computer kinds.
+COMPUTER_KINDS: dict[str, type[Computer]] = {}
+
+
+def register_computer_kind(cls: C) -> C:
+    """Class decorator: make ``cls`` available to scenarios as ``kind = cls.kind``."""
+    if not cls.kind:
+        raise ValueError(f"{cls.__name__} has no kind")
+    if cls.kind in COMPUTER_KINDS and COMPUTER_KINDS[cls.kind] is not cls:
+        raise ValueError(f"computer kind {cls.kind!r} is already registered")
+    COMPUTER_KINDS[cls.kind] = cls
+    return cls
