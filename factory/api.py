@@ -107,6 +107,7 @@ class RunResult:
     wall_s: float
     event_level: str
     messages: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(MESSAGE_COLUMNS)))
+    components: pd.DataFrame = field(default_factory=pd.DataFrame)
     computers: pd.DataFrame = field(default_factory=pd.DataFrame)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
@@ -141,8 +142,9 @@ class RunResult:
 
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
         """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
-        parts.parquet, messages.parquet and computers.csv into ``out_dir``. Each file is written atomically and
-        summary.json last, so a folder with summary.json is complete."""
+        parts.parquet, components.parquet, messages.parquet and computers.csv into
+        ``out_dir``. Each file is written atomically and summary.json last, so a
+        folder with summary.json is complete."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_with(out / "stations.csv", lambda p: self.stations.to_csv(p, float_format="%.10g"))
@@ -150,6 +152,7 @@ class RunResult:
         write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
         write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
         write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
+        write_with(out / "components.parquet", lambda p: self.components.to_parquet(p, index=False))
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
@@ -233,6 +236,9 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
     kpis.update(message_kpis(messages, warmup_s, until_s))
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
+    components = pd.DataFrame(rec.components.as_dict()).astype(
+        {"time_s": "float64", "qty": "int64", "defects": "int64", "into": "int64"}
+    )
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
@@ -275,6 +281,7 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         wall_s=wall,
         event_level=rec.level,
         messages=messages,
+        components=components,
         computers=computers,
         provenance=provenance,
         _digest=rec.digest(),

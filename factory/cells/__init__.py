@@ -7,6 +7,7 @@ Each node kind registers itself in :data:`NODE_KINDS` (see
 """
 
 from ..config import Config
+from .asrs import Asrs, AsrsConfig
 from .assembly import Assembly, AssemblyConfig
 from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
 from .control import DeviceController, Recipe, begin_operation
@@ -20,6 +21,7 @@ from .failures import (
     breakdown,
 )
 from .feeder import BowlFeeder, BowlFeederConfig, HopperConfig, JamConfig
+from .feeders import Feeder, FeederConfig
 from .machine import Machine, MachineConfig
 from .manual import Manual, ManualConfig, OperatorPoolConfig
 from .node import (
@@ -33,6 +35,8 @@ from .node import (
     kinds_in,
     register_node_kind,
 )
+from .placer import PlaceConfig, Placer, PlacerConfig
+from .pretest import Pretest, PretestConfig
 from .queues import Inlet, ModelError, Queue, TypedQueue
 from .robot import GripperConfig, PickConfig, Robot, RobotConfig
 from .routes import RouteSpec
@@ -43,6 +47,8 @@ from .vision import Vision, VisionConfig
 
 __all__ = [
     "NODE_KINDS",
+    "Asrs",
+    "AsrsConfig",
     "Assembly",
     "AssemblyConfig",
     "BowlFeeder",
@@ -60,6 +66,8 @@ __all__ = [
     "EquipmentConfig",
     "EquipmentNode",
     "FailureModeConfig",
+    "Feeder",
+    "FeederConfig",
     "GripperConfig",
     "HopperConfig",
     "Inlet",
@@ -76,6 +84,11 @@ __all__ = [
     "NodeConfig",
     "OperatorPoolConfig",
     "PickConfig",
+    "PlaceConfig",
+    "Placer",
+    "PlacerConfig",
+    "Pretest",
+    "PretestConfig",
     "Queue",
     "Recipe",
     "RepairCrews",

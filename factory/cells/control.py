@@ -34,10 +34,20 @@ __all__ = ["DeviceController", "Recipe", "begin_operation"]
 
 @dataclass(frozen=True)
 class Recipe:
-    """What a device runs for one operation: ``program`` and its load time, seconds."""
+    """What a device runs for one operation.
+
+    Attributes:
+        program: the program id.
+        changeover_s: time to load it before the operation, seconds (0: already loaded).
+        items: (part number, quantity) a placement device places in this operation;
+            empty for devices that do not place parts (or use their own list).
+        tag: what the operation is for (a work order id), for the records.
+    """
 
     program: str = ""
     changeover_s: float = 0.0
+    items: tuple[tuple[str, int], ...] = ()
+    tag: str = ""
 
 
 class DeviceController:

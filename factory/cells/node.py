@@ -92,6 +92,10 @@ class NodeConfig(Config):
         """Whether robots pick from it (it has no ``to``)."""
         return False
 
+    def needs_controller(self) -> bool:
+        """Whether it does nothing unless a computer commands it."""
+        return False
+
 
 class DowntimeConfig(NodeConfig):
     """Fields of every node that can fail, be maintained or work shifts."""

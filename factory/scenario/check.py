@@ -56,6 +56,7 @@ def check(scn: Scenario) -> list[Problem]:
         _check_flow,
         _check_types,
         _check_computers,
+        _check_controlled,
         _check_programs,
         _check_network,
     ):
@@ -102,6 +103,7 @@ def _check_names(scn: Scenario) -> Iterator[Problem]:
 
 def _check_references(scn: Scenario) -> Iterator[Problem]:
     tables: dict[str, dict[str, Any]] = {"crew": scn.crews, "calendar": scn.calendars, "operators": scn.operators}
+    feeders = {(cfg.name, f.part): f for _, _, cfg in _nodes(scn) for f in getattr(cfg, "feeders", []) or []}
     headers = {
         "crew": "[crews.<name>]",
         "calendar": "[calendars.<name>]",
@@ -126,6 +128,15 @@ def _check_references(scn: Scenario) -> Iterator[Problem]:
                         key,
                         f"cannot pick from {name!r} (expected a buffer, magazine or bowl feeder without `to`)",
                     )
+                continue
+            if kind == "feeds":
+                part = cfg.supply.part  # type: ignore[attr-defined]
+                f = feeders.get((name, part))
+                if name not in by_name:
+                    yield Problem(section, i, key, f"unknown node {name!r} (expected a placement robot)")
+                elif f is None or not f.pretested:
+                    msg = f"{name!r} has no pretested feeder for {part!r} (expected a feeder with pretested = true)"
+                    yield Problem(section, i, key, msg)
                 continue
             known = tables[kind]
             if name not in known:
@@ -351,6 +362,15 @@ def _check_computers(scn: Scenario) -> Iterator[Problem]:
                 yield Problem(
                     "computers", i, key, f"{name!r} is not among the devices it controls (expected in `controls`)"
                 )
+
+
+def _check_controlled(scn: Scenario) -> Iterator[Problem]:
+    controlled = {d for c in scn.computers for d in c.controls}
+    for section, i, cfg in _nodes(scn):
+        if cfg.needs_controller() and cfg.name not in controlled:
+            kind = getattr(cfg, "kind", "node")
+            msg = f"a {kind} works only when a computer commands it (expected a [[computers]] table that controls it)"
+            yield Problem(section, i, ("name",), msg)
 
 
 def _check_programs(scn: Scenario) -> Iterator[Problem]:

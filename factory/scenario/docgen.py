@@ -25,8 +25,10 @@ from pydantic_core import PydanticUndefined
 
 from ..cells.failures import CalendarConfig, CrewConfig, FailureModeConfig, MaintenanceConfig
 from ..cells.feeder import HopperConfig, JamConfig
+from ..cells.feeders import FeederConfig
 from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NODE_KINDS
+from ..cells.placer import PlaceConfig
 from ..cells.robot import GripperConfig, PickConfig
 from ..cells.routes import RouteSpec
 from ..cells.source import ScheduleEntry
@@ -51,6 +53,8 @@ SUBTABLES: tuple[type[Config], ...] = (
     GripperConfig,
     JamConfig,
     HopperConfig,
+    FeederConfig,
+    PlaceConfig,
     CrashConfig,
     AreaConfig,
     LinkConfig,

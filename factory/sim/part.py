@@ -16,7 +16,8 @@ class Part:
         origin: path of the node that created it (``cells/in``).
         created: creation time in seconds.
         entered: time it entered the system (left its source), or ``None``.
-        defective: whether an operation made it defective (quality model).
+        defects: defects it carries (quality model); ``defective`` is ``defects > 0``.
+        opportunities: opportunities for a defect so far (placements, joints), for DPMO.
         components: parts consumed into this one by assembly, if any.
         queued_at: time it entered the queue it is waiting in (statistics).
         attrs: free-form attributes (order number, variant, ...).
@@ -26,9 +27,10 @@ class Part:
         "attrs",
         "components",
         "created",
-        "defective",
+        "defects",
         "entered",
         "id",
+        "opportunities",
         "origin",
         "queued_at",
         "type",
@@ -40,10 +42,20 @@ class Part:
         self.origin = origin
         self.created = created
         self.entered: float | None = None
-        self.defective = False
+        self.defects = 0
+        self.opportunities = 0
         self.components: list[Part] | None = None
         self.queued_at = created
         self.attrs: dict[str, Any] | None = None
+
+    @property
+    def defective(self) -> bool:
+        """Whether it carries at least one defect."""
+        return self.defects > 0
+
+    @defective.setter
+    def defective(self, value: bool) -> None:
+        self.defects = max(self.defects, 1) if value else 0
 
     def __repr__(self) -> str:
         return f"Part({self.id}, {self.type!r})"

@@ -37,6 +37,7 @@ from .states import STATE_NAMES, TimeWeighted
 __all__ = [
     "EVENT_LEVELS",
     "FULL_ONLY_KINDS",
+    "ComponentRows",
     "PartRows",
     "Recorder",
     "Resettable",
@@ -57,6 +58,46 @@ class Resettable(Protocol):
     def reset(self, now: float) -> None: ...
 
     def close(self, now: float) -> None: ...
+
+
+@dataclass
+class ComponentRows:
+    """Columns of the components table: counted components (not part entities) by lot.
+
+    ``fate`` is ``placed`` (into part ``into``) or ``scrapped`` (a loose component,
+    ``into`` = -1). ``defects`` counts defective units among ``qty``.
+    """
+
+    time_s: list[float] = field(default_factory=list)
+    part_number: list[str] = field(default_factory=list)
+    lot: list[str] = field(default_factory=list)
+    qty: list[int] = field(default_factory=list)
+    defects: list[int] = field(default_factory=list)
+    fate: list[str] = field(default_factory=list)
+    into: list[int] = field(default_factory=list)
+    where: list[str] = field(default_factory=list)
+
+    def add(self, t: float, pn: str, lot: str, qty: int, defects: int, fate: str, into: int, where: str) -> None:
+        self.time_s.append(t)
+        self.part_number.append(pn)
+        self.lot.append(lot)
+        self.qty.append(qty)
+        self.defects.append(defects)
+        self.fate.append(fate)
+        self.into.append(into)
+        self.where.append(where)
+
+    def as_dict(self) -> dict[str, list[Any]]:
+        return {
+            "time_s": self.time_s,
+            "part_number": self.part_number,
+            "lot": self.lot,
+            "qty": self.qty,
+            "defects": self.defects,
+            "fate": self.fate,
+            "into": self.into,
+            "where": self.where,
+        }
 
 
 @dataclass
@@ -114,6 +155,9 @@ class Recorder:
         self._next_id = 0
         self.live: dict[int, Part] = {}
         self.parts = PartRows()
+        self.components = ComponentRows()
+        #: Called as ``hook(part, fate)`` whenever a part leaves the system.
+        self.leave_hooks: list[Callable[[Part, str], None]] = []
         self.wip = TimeWeighted(0.0)
         self.stats: list[Resettable] = []
         self.warmup_s = 0.0
@@ -193,6 +237,14 @@ class Recorder:
         entered = part.entered if part.entered is not None else now
         self.parts.add(part.id, part.type, part.origin, entered, now, fate, where)
         self.log("exit" if fate == "out" else fate, where, part.id, info)
+        for hook in self.leave_hooks:
+            hook(part, fate)
+
+    def component(self, pn: str, lot: str, qty: int, defects: int, fate: str, into: int, where: str) -> None:
+        """``qty`` units of component ``pn`` from ``lot`` were ``placed`` into part ``into``,
+        or ``scrapped`` loose, at ``where``."""
+        self.components.add(self._clock(), pn, lot, qty, defects, fate, into, where)
+        self.log(fate, where, into, f"{pn}:{lot}:{qty}")
 
     def lost(self, part: Part, where: str) -> None:
         """``part`` was never let in (a source with ``on_full = "drop"``)."""

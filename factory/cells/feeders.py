@@ -1,0 +1,188 @@
+"""Component feeders: counted parts by lot — tape reels, magazines, bowls, trays.
+
+A placement robot places many small identical parts; they are not simulated one
+by one as part entities but counted, by supplier **lot**, in the feeders that
+present them (the genealogy records which lot went into which unit). A feeder
+holds up to ``capacity`` units. When it falls to ``reorder_at`` it asks for a
+refill (a reel change, a full magazine); the refill takes ``refill`` seconds,
+after which the feeder is full again with units of the next lot. A device whose
+controller implements ``request_material`` has its refills arranged by the
+control system instead (see :mod:`factory.cim`).
+
+Units are defective with probability ``supplier_ppm`` per million (drawn as they
+are taken). A **pretested** feeder (``pretested = true``) is filled unit by unit
+by a pretest station, each unit carrying whether it passed a defect unseen.
+
+Feeder paths are ``<device path>/feeders/<part number>``; so are their streams.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Generator
+from typing import TYPE_CHECKING, Any, Literal
+
+import simpy
+from pydantic import Field, model_validator
+
+from ..config import Config, Count, Dist, Name, PositiveCount, config_error
+from ..sim.distributions import Fixed
+from ..sim.simulation import Simulation
+
+if TYPE_CHECKING:
+    from .node import EquipmentNode
+
+__all__ = ["Feeder", "FeederConfig", "Take"]
+
+
+class FeederConfig(Config):
+    """A component feeder of a placement robot (``feeders = [{ part = "R-10K", capacity = 5000 }]``)."""
+
+    doc_title = "feeder"
+
+    part: Name = Field(description="Part number it presents.")
+    presentation: Literal["tape", "magazine", "bowl", "tray"] = Field(
+        "tape", description="How the parts are presented (for the record and the BOM check)."
+    )
+    capacity: PositiveCount = Field(description="Units when full (a reel, a magazine, a bowl fill).")
+    level: Count | None = Field(None, description="Units at the start (default: full).")
+    reorder_at: Count = Field(0, description="Level at which a refill is asked for, units.")
+    refill: Dist = Field(
+        default_factory=lambda: Fixed(120.0), description="Time from asking to full, seconds (a reel change)."
+    )
+    supplier_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Defective units per million from the supplier.")
+    pretested: bool = Field(False, description="Filled unit by unit by a pretest station instead of refills.")
+
+    @model_validator(mode="after")
+    def _levels(self) -> FeederConfig:
+        if self.level is not None and self.level > self.capacity:
+            raise config_error(f"level {self.level} exceeds capacity {self.capacity}", sub="level")
+        if self.reorder_at >= self.capacity:
+            raise config_error(
+                f"reorder_at {self.reorder_at} is not below capacity {self.capacity} (expected < capacity)",
+                sub="reorder_at",
+            )
+        return self
+
+
+#: What a take returns: (lot, units, defective units) per lot.
+Take = list[tuple[str, int, int]]
+
+
+class Feeder:
+    """The runtime feeder of one part number on one device."""
+
+    def __init__(self, sim: Simulation, device: EquipmentNode, config: FeederConfig) -> None:
+        self.sim = sim
+        self.device = device
+        self.config = config
+        self.part = config.part
+        self.path = f"{device.path}/feeders/{config.part}"
+        self.capacity = config.capacity
+        self._rng = sim.stream(f"{self.path}/supplier")
+        self._p = config.supplier_ppm / 1e6
+        self.lot_no = 0
+        self.lot = self._next_lot()
+        self.units: deque[tuple[str, bool]] = deque()  # pretested units: (lot, defective)
+        start = config.capacity if config.level is None else config.level
+        self.count = 0 if config.pretested else start
+        self.refilling = False
+        self.n_refills = 0
+        self.n_taken = 0
+        self._available: simpy.Event | None = None
+        self._space: simpy.Event | None = None
+
+    def _next_lot(self) -> str:
+        self.lot_no += 1
+        return f"{self.part}-L{self.lot_no:04d}"
+
+    @property
+    def level(self) -> int:
+        """Units in the feeder now."""
+        return len(self.units) if self.config.pretested else self.count
+
+    # -- taking --------------------------------------------------------------
+    def take(self, n: int) -> Take:
+        """Take up to ``n`` units now (fewer if it runs short): [(lot, units, defective)]."""
+        if self.config.pretested:
+            got: dict[str, list[int]] = {}
+            while n and self.units:
+                lot, bad = self.units.popleft()
+                entry = got.setdefault(lot, [0, 0])
+                entry[0] += 1
+                entry[1] += int(bad)
+                n -= 1
+            out = [(lot, k, d) for lot, (k, d) in got.items()]
+            if self._space is not None and out:
+                ev, self._space = self._space, None
+                ev.succeed()
+        else:
+            k = min(n, self.count)
+            if k == 0:
+                out = []
+            else:
+                self.count -= k
+                defects = int(self._rng.binomial(k, self._p)) if self._p > 0 else 0
+                out = [(self.lot, k, defects)]
+            if self.count <= self.config.reorder_at and not self.refilling:
+                self._ask_refill()
+        self.n_taken += sum(k for _, k, _ in out)
+        return out
+
+    def available(self) -> simpy.Event:
+        """An event that fires when at least one unit is there."""
+        if self.level > 0:
+            ev = self.sim.event()
+            ev.succeed()
+            return ev
+        if self._available is None:
+            self._available = self.sim.event()
+        return self._available
+
+    def _notify(self) -> None:
+        if self._available is not None and self.level > 0:
+            ev, self._available = self._available, None
+            ev.succeed()
+
+    # -- refills -------------------------------------------------------------
+    def _ask_refill(self) -> None:
+        self.refilling = True
+        ctl = self.device.controller
+        request = getattr(ctl, "request_material", None)
+        if callable(request):
+            done: simpy.Event = request(self.device, self)
+            done.callbacks.append(lambda _: self.refilled())
+        else:
+            self.sim.process(self._refill_locally())
+
+    def _refill_locally(self) -> Generator[simpy.Event, Any, None]:
+        yield self.sim.timeout(self.config.refill.sample(self.sim.stream(f"{self.path}/refill")))
+        self.refilled()
+
+    def refilled(self) -> None:
+        """A full reel or magazine of the next lot is in (called by whoever brought it)."""
+        self.count = self.capacity
+        self.lot = self._next_lot()
+        self.refilling = False
+        self.n_refills += 1
+        self.sim.recorder.log("refill", self.path, -1, self.lot)
+        self._notify()
+
+    # -- pretested feeders ---------------------------------------------------
+    def has_space(self) -> bool:
+        return len(self.units) < self.capacity
+
+    def space(self) -> simpy.Event:
+        """An event that fires when a pretested feeder has room for a unit."""
+        if self.has_space():
+            ev = self.sim.event()
+            ev.succeed()
+            return ev
+        if self._space is None:
+            self._space = self.sim.event()
+        return self._space
+
+    def put(self, lot: str, defective: bool) -> None:
+        """A pretest station adds one unit (call only when :meth:`has_space`)."""
+        self.units.append((lot, defective))
+        self._notify()
