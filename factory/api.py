@@ -29,6 +29,8 @@ import json
 import math
 import os
 import platform
+import shutil
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -40,7 +42,9 @@ import pandas as pd
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
 from .reports.kpis import MESSAGE_COLUMNS, line_kpis, message_kpis, message_summary, station_table
+from .reports.orders import order_kpis, quality_kpis
 from .scenario.build import Model, build
+from .scenario.capacity import capacity_table
 from .scenario.loader import load
 from .scenario.schema import Scenario
 from .sim.recorder import EVENT_LEVELS
@@ -108,6 +112,10 @@ class RunResult:
     event_level: str
     messages: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(MESSAGE_COLUMNS)))
     components: pd.DataFrame = field(default_factory=pd.DataFrame)
+    orders: pd.DataFrame = field(default_factory=pd.DataFrame)
+    capacity: pd.DataFrame = field(default_factory=pd.DataFrame)
+    model: dict[str, Any] = field(default_factory=dict)
+    mes_path: str | None = None
     computers: pd.DataFrame = field(default_factory=pd.DataFrame)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
@@ -129,6 +137,7 @@ class RunResult:
                 "warmup_s": self.warmup_s,
                 "digest": self._digest,
                 "kpis": self.kpis,
+                "model": self.model,
                 "events_processed": self.events_processed,
                 "events_logged": self.events_logged,
                 "events_kept": self.event_level,
@@ -153,6 +162,14 @@ class RunResult:
         write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
         write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
         write_with(out / "components.parquet", lambda p: self.components.to_parquet(p, index=False))
+        write_with(out / "orders.csv", lambda p: self.orders.to_csv(p, index=False))
+        write_with(out / "capacity.csv", lambda p: self.capacity.to_csv(p, index=False, float_format="%.10g"))
+        if self.mes_path is not None:
+            src = self.mes_path
+            write_with(out / "mes.sqlite", lambda p: _copy(src, p))
+            if src != str(out / "mes.sqlite") and Path(src).parent == Path(tempfile.gettempdir()):
+                os.unlink(src)
+            self.mes_path = str(out / "mes.sqlite")
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
@@ -236,6 +253,19 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
     kpis.update(message_kpis(messages, warmup_s, until_s))
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
+    orders = pd.DataFrame([row for c in model.computers.values() for row in getattr(c, "table", list)()])
+    kpis.update(quality_kpis(parts, warmup_s, until_s))
+    if not orders.empty:
+        kpis.update(order_kpis(orders, parts, warmup_s, until_s))
+    cap_rows = capacity_table(scn)
+    capacity = pd.DataFrame(cap_rows)
+    if cap_rows:
+        worst = max(cap_rows, key=lambda r: r["time_per_unit_s"])
+        kpis["line_capacity_per_hour"] = float(worst["capacity_per_hour"])
+        kpis["bottleneck"] = str(worst["station"])
+    if scn.product is not None:
+        kpis[f"{scn.product.unit}s_per_hour"] = kpis["throughput_per_hour"]
+    mes_path = next((c.database() for c in model.computers.values() if hasattr(c, "database")), None)
     components = pd.DataFrame(rec.components.as_dict()).astype(
         {"time_s": "float64", "qty": "int64", "defects": "int64", "into": "int64"}
     )
@@ -283,6 +313,32 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         messages=messages,
         components=components,
         computers=computers,
+        orders=orders,
+        capacity=capacity,
+        model=_model_block(model, scn),
+        mes_path=mes_path,
         provenance=provenance,
         _digest=rec.digest(),
     )
+
+
+def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
+    """What the model is made of (summary.json ``model``)."""
+    kinds = [getattr(cfg, "kind", "") for _, _, cfg in scn.nodes()]
+    product = scn.product
+    parts = max((product.parts_per_unit(v) for v in product.variants()), default=0) if product else None
+    return {
+        "stations": len(kinds),
+        "robots": sum(1 for k in kinds if k in ("placer", "robot")),
+        "vision_stations": kinds.count("vision"),
+        "test_stations": kinds.count("tester"),
+        "pretest_stations": kinds.count("pretest"),
+        "conveyors": kinds.count("conveyor"),
+        "controllers": len(model.computers),
+        "parts_per_unit": parts,
+        "variants": len(product.variants()) if product else None,
+    }
+
+
+def _copy(src: str, dst: Path) -> None:
+    shutil.copyfile(src, dst)

@@ -42,10 +42,12 @@ def test_run_json_and_out_folder(two: Path, tmp_path: Path, capsys) -> None:
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["digest"] == doc["digest"]
     assert sorted(p.name for p in out_dir.iterdir()) == [
+        "capacity.csv",
         "components.parquet",
         "computers.csv",
         "events.parquet",
         "messages.parquet",
+        "orders.csv",
         "parts.parquet",
         "stations.csv",
         "summary.json",

@@ -23,7 +23,7 @@ from .failures import (
 from .feeder import BowlFeeder, BowlFeederConfig, HopperConfig, JamConfig
 from .feeders import Feeder, FeederConfig
 from .machine import Machine, MachineConfig
-from .manual import Manual, ManualConfig, OperatorPoolConfig
+from .manual import Manual, ManualConfig, OperatorPoolConfig, Rework, ReworkConfig
 from .node import (
     NODE_KINDS,
     BuildContext,
@@ -43,7 +43,7 @@ from .routes import RouteSpec
 from .server import Server, Stop
 from .sink import Sink, SinkConfig
 from .source import ScheduleEntry, Source, SourceConfig
-from .vision import Vision, VisionConfig
+from .vision import Tester, TesterConfig, Vision, VisionConfig
 
 __all__ = [
     "NODE_KINDS",
@@ -92,6 +92,8 @@ __all__ = [
     "Queue",
     "Recipe",
     "RepairCrews",
+    "Rework",
+    "ReworkConfig",
     "Robot",
     "RobotConfig",
     "RouteSpec",
@@ -102,6 +104,8 @@ __all__ = [
     "Source",
     "SourceConfig",
     "Stop",
+    "Tester",
+    "TesterConfig",
     "TypedQueue",
     "Vision",
     "VisionConfig",

@@ -23,6 +23,7 @@ from ..config import Dist, Name, PositiveCount, Seconds
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
+from .feeders import Feeder, FeederConfig
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .routes import Route
 from .server import Server
@@ -40,6 +41,9 @@ class AsrsConfig(DowntimeConfig):
     pallets: PositiveCount = Field(description="Bar-coded pallets in circulation.")
     load: Dist = Field(description="Time to retrieve a pallet and load the base part, seconds.")
     return_time: Seconds = Field(60.0, description="Time for an empty pallet to come back, seconds.")
+    base: FeederConfig | None = Field(
+        None, description="The stock of base parts, counted by lot (see *feeder*); none = not tracked."
+    )
     to: Route = Field(description="Where loaded pallets go.")
 
     def creates(self) -> set[str]:
@@ -70,6 +74,9 @@ class Asrs(EquipmentNode):
         self._request_ev: simpy.Event | None = None
         self._pallet_ev: simpy.Event | None = None
         self._load = config.load.sampler(sim.stream(f"{self.path}/load"))
+        self.feeders = {config.base.part: Feeder(sim, self, config.base)} if config.base is not None else {}
+        #: (part number, lot, units, defective) of the base part of the last unit, for its controller.
+        self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {0: []}
         sim.recorder.leave_hooks.append(self._left)
 
     def release(self, attrs: dict[str, Any]) -> None:
@@ -120,11 +127,25 @@ class Asrs(EquipmentNode):
             if not self.free_pallets:
                 yield from server.wait_for(self._wait_pallet, lambda _: None, State.STARVED)
                 continue
+            if self.config.base is not None:
+                base = self.feeders[self.config.base.part]
+                if base.level == 0:
+                    yield from server.wait_for(base.available, lambda _: None, State.STARVED)
+                    continue
             attrs = self.requests.popleft()
             part = rec.new_part(self.config.part, self.path)
             part.attrs = {**attrs, "asrs": self.name, "pallet": self.free_pallets.popleft()}
             server.part = part
+            consumed = self.last_consumed[0] = []
+            if self.config.base is not None:
+                (lot, n, bad), *_ = self.feeders[self.config.base.part].take(1)
+                rec.component(self.config.base.part, lot, n, bad, "placed", part.id, self.path)
+                part.defects += bad
+                part.opportunities += 1
+                consumed.append((self.config.base.part, lot, n, bad))
             yield from server.work(part, self._load())
+            if self.controller is not None:
+                self.controller.completed(self, server, part, True)
             yield from server.deliver(part, self.router(part))
             self.n_out += 1
             server.part = None

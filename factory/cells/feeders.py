@@ -50,7 +50,9 @@ class FeederConfig(Config):
     refill: Dist = Field(
         default_factory=lambda: Fixed(120.0), description="Time from asking to full, seconds (a reel change)."
     )
-    supplier_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Defective units per million from the supplier.")
+    supplier_ppm: float | None = Field(
+        None, ge=0.0, le=1e6, description="Defective units per million from the supplier (default: the BOM's, else 0)."
+    )
     pretested: bool = Field(False, description="Filled unit by unit by a pretest station instead of refills.")
 
     @model_validator(mode="after")
@@ -80,7 +82,7 @@ class Feeder:
         self.path = f"{device.path}/feeders/{config.part}"
         self.capacity = config.capacity
         self._rng = sim.stream(f"{self.path}/supplier")
-        self._p = config.supplier_ppm / 1e6
+        self._p = (config.supplier_ppm or 0.0) / 1e6
         self.lot_no = 0
         self.lot = self._next_lot()
         self.units: deque[tuple[str, bool]] = deque()  # pretested units: (lot, defective)

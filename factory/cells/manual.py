@@ -17,7 +17,8 @@ import simpy
 from pydantic import Field
 from simpy.resources.resource import Request
 
-from ..config import Config, Dist, Name, PositiveCount
+from ..config import Config, Dist, Name, PositiveCount, Probability
+from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
 from .control import begin_operation
@@ -26,7 +27,7 @@ from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_ki
 from .queues import Queue
 from .server import Server
 
-__all__ = ["Manual", "ManualConfig", "OperatorPoolConfig"]
+__all__ = ["Manual", "ManualConfig", "OperatorPoolConfig", "Rework", "ReworkConfig"]
 
 
 def _cancel_request(ev: simpy.Event) -> None:
@@ -91,9 +92,48 @@ class Manual(EquipmentNode):
             pool.release(req)
             if self.controller is not None:
                 self.controller.completed(self, server, part, ok)
-            if ok:
+            if ok and self.finish(part):
                 self.apply_quality(part)
                 assert self.router is not None
                 yield from server.deliver(part, self.router(part))
                 self.n_out += 1
             server.part = None
+
+    def finish(self, part: Part) -> bool:
+        """Hook after the work on ``part``: ``False`` if it does not go on (scrapped)."""
+        return True
+
+
+class ReworkConfig(ManualConfig):
+    """A rework station (`kind = "rework"`): an operator repairs rejected units."""
+
+    doc_title = "rework"
+
+    kind: Literal["rework"] = "rework"  # type: ignore[assignment]
+    repair_yield: Probability = Field(0.9, description="Probability that a defective unit is repaired.")
+
+
+@register_node_kind
+class Rework(Manual):
+    """A manual station that repairs: a defective unit comes out good with probability
+    ``repair_yield`` and is scrapped otherwise; a good unit (a false reject) is
+    passed on unchanged."""
+
+    kind = "rework"
+    config_type = ReworkConfig  # type: ignore[assignment]
+    config: ReworkConfig
+
+    def __init__(self, sim: Simulation, config: ReworkConfig, ctx: BuildContext) -> None:
+        super().__init__(sim, config, ctx)
+        self._repair = sim.stream(f"{self.path}/repair")
+        self.n_repaired = 0
+
+    def finish(self, part: Part) -> bool:
+        if not part.defective:
+            return True
+        if self._repair.random() < self.config.repair_yield:
+            part.defects = 0
+            self.n_repaired += 1
+            return True
+        self.scrap(part, "not repairable")
+        return False

@@ -139,6 +139,9 @@ class EquipmentConfig(DowntimeConfig):
     )
     setup: Dist | None = Field(None, description="Setup time when the part type changes, seconds.")
     defect_rate: Probability = Field(0.0, description="Probability that an operation makes the part defective.")
+    opportunities: Count = Field(
+        0, description="Defect opportunities an operation adds to the part (joints), for DPMO."
+    )
 
     def needs_route(self) -> bool:
         return True
@@ -299,9 +302,10 @@ class EquipmentNode(Node):
         raise NotImplementedError
 
     def apply_quality(self, part: Part) -> None:
-        """Make ``part`` defective with probability ``defect_rate``."""
+        """Add the operation's defect opportunities; a defect with probability ``defect_rate``."""
+        part.opportunities += getattr(self.config, "opportunities", 0)
         if self._quality is not None and self._quality.random() < self.config.defect_rate:
-            part.defective = True
+            part.defects += 1
 
 
 N = TypeVar("N", bound=type[Node])

@@ -90,6 +90,8 @@ class Placer(EquipmentNode):
         self._p_place = config.placement_ppm / 1e6
         self._default = tuple((p.part, p.qty) for p in config.places)
         self.n_placed = 0
+        #: Per server: (part number, lot, units, defective) placed in its last operation.
+        self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {s.index: [] for s in self.servers}
 
     def feeder(self, part_number: str) -> Feeder:
         """The feeder of ``part_number``."""
@@ -109,6 +111,7 @@ class Placer(EquipmentNode):
             recipe = yield from begin_operation(self, server, part)
             items = recipe.items if recipe is not None and recipe.items else self._default
             log("start", server.path, part.id, "")
+            consumed = self.last_consumed[server.index] = []
             ok = yield from server.work(part, self._index())
             for pn, qty in items if ok else ():
                 feeder = self.feeder(pn)
@@ -123,6 +126,7 @@ class Placer(EquipmentNode):
                     bad_place = int(self._quality_rng.binomial(k, self._p_place)) if self._p_place > 0 else 0
                     for lot, n, bad in got:
                         rec.component(pn, lot, n, bad, "placed", part.id, self.path)
+                        consumed.append((pn, lot, n, bad))
                         part.defects += bad
                     part.defects += bad_place
                     part.opportunities += k

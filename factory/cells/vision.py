@@ -24,7 +24,7 @@ from .queues import Queue
 from .routes import RouteSpec
 from .server import Server
 
-__all__ = ["Vision", "VisionConfig"]
+__all__ = ["Tester", "TesterConfig", "Vision", "VisionConfig"]
 
 
 class VisionConfig(EquipmentConfig):
@@ -121,3 +121,20 @@ class Vision(EquipmentNode):
     def reset(self, now: float) -> None:
         super().reset(now)
         self.outcomes = dict.fromkeys(self.outcomes, 0)
+
+
+class TesterConfig(VisionConfig):
+    """A test station (`kind = "tester"`): a functional or programming step judged like an
+    inspection — every unit is identified from its pallet (``recognition = 1``)."""
+
+    doc_title = "tester"
+
+    kind: Literal["tester"] = "tester"  # type: ignore[assignment]
+
+
+@register_node_kind
+class Tester(Vision):
+    """See :class:`TesterConfig`."""
+
+    kind = "tester"
+    config_type = TesterConfig  # type: ignore[assignment]

@@ -31,6 +31,7 @@ from ..network.messages import Message
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
 from .machine_files import MachineFiles
+from .product import Product
 
 __all__ = [
     "COMPUTER_KINDS",
@@ -89,6 +90,7 @@ class CimContext:
     network: PlantNetwork
     nodes: Mapping[str, Node]
     machine_files: MachineFiles
+    product: Product | None = None
     computers: dict[str, Computer] = field(default_factory=dict)
 
 
@@ -128,6 +130,13 @@ class Computer(DeviceController):
     def send(self, dest: str, message: Message) -> simpy.Event:
         """Send ``message`` to computer ``dest`` (a name) over the bus."""
         return self.endpoint.send(f"cim/{dest}", message)
+
+    @property
+    def product(self) -> Product:
+        """The product data (shop-floor control's BOM, process plan, machine files)."""
+        if self.ctx.product is None:
+            raise ValueError(f"{self.path}: this computer needs a [product] in the scenario")
+        return self.ctx.product
 
     def _deliver(self, delivery: Delivery) -> None:
         if self.up:

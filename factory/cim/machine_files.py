@@ -31,6 +31,8 @@ class ProgramConfig(Config):
     version: PositiveCount = Field(1, description="Version number.")
     size_bytes: Count = Field(4096, description="Size of the program image, bytes (sent over the network).")
     load: Seconds = Field(0.5, description="Time for the device to load it, seconds (a changeover).")
+    capability: str = Field("", description="What the device must be able to do to run it.")
+    calibration: str = Field("", description="Calibration state the program assumes (`calibrated`, ...).")
 
 
 class MissingProgram(LookupError):
@@ -47,6 +49,16 @@ class MachineFiles:
         self._by_part = {(p.device, p.part): p for p in self.programs if p.part is not None}
         self._by_variant = {(p.device, p.variant): p for p in self.programs if p.variant is not None}
         self._by_id = {(p.device, p.program): p for p in self.programs}
+
+    def program(self, device: str, program: str) -> ProgramConfig:
+        """Program ``program`` of ``device``."""
+        try:
+            return self._by_id[(device, program)]
+        except KeyError:
+            raise MissingProgram(f"no program {program!r} for device {device!r} in the machine files") from None
+
+    def has(self, device: str, program: str) -> bool:
+        return (device, program) in self._by_id
 
     @classmethod
     def of(cls, programs: Iterable[ProgramConfig]) -> MachineFiles:

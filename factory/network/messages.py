@@ -33,6 +33,7 @@ __all__ = [
     "MESSAGE_TYPES",
     "Ack",
     "Alarm",
+    "ConsumptionReport",
     "CustomerOrder",
     "Dispatch",
     "InventoryUpdate",
@@ -43,6 +44,7 @@ __all__ = [
     "OperationStart",
     "ProductionPerformance",
     "ProgramDownload",
+    "ProgramRequest",
     "QualityResult",
     "StatusReport",
     "WorkOrderRelease",
@@ -217,6 +219,8 @@ class WorkOrderRelease(Message):
     process_plan: str
     released_s: float
     quantity: int = 1
+    serial: str = ""
+    placed_s: float = 0.0
 
 
 @register_message
@@ -230,6 +234,9 @@ class Dispatch(Message):
     cell: str
     operations: tuple[str, ...]
     programs: tuple[str, ...]
+    variant: str = ""
+    serial: str = ""
+    order_id: str = ""
 
 
 @register_message
@@ -247,6 +254,33 @@ class ProgramDownload(Message):
 
     def payload_size(self) -> int:
         return self.size_bytes
+
+
+@register_message
+@dataclass(frozen=True)
+class ProgramRequest(Message):
+    """A cell controller asks the machine files for a program it does not have."""
+
+    TYPE = "program-request"
+    ACK = True
+    device: str
+    program_id: str
+
+
+@register_message
+@dataclass(frozen=True)
+class ConsumptionReport(Message):
+    """The components an operation actually put into a unit, by lot; B2MML MaterialActual."""
+
+    TYPE = "consumption-report"
+    ACK = True
+    work_order_id: str
+    source: str
+    part_numbers: tuple[str, ...]
+    lots: tuple[str, ...]
+    quantities: tuple[int, ...]
+    defects: tuple[int, ...]
+    t_s: float
 
 
 @register_message

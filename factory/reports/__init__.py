@@ -11,14 +11,19 @@ from .kpis import (
     station_table,
     wip_integral_from_parts,
 )
+from .orders import SIGMA_SHIFT, order_kpis, quality_kpis, sigma_level
 
 __all__ = [
     "MESSAGE_COLUMNS",
     "SHARE_COLUMNS",
+    "SIGMA_SHIFT",
     "STATION_COLUMNS",
     "line_kpis",
     "message_kpis",
     "message_summary",
+    "order_kpis",
+    "quality_kpis",
+    "sigma_level",
     "station_table",
     "wip_integral_from_parts",
 ]

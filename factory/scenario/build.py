@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import simpy
 
 from ..cells.failures import RepairCrews
-from ..cells.node import NODE_KINDS, BuildContext, Node
+from ..cells.feeders import FeederConfig
+from ..cells.node import NODE_KINDS, BuildContext, Node, NodeConfig
 from ..cim.computers import COMPUTER_KINDS, CimContext, Computer
 from ..cim.machine_files import MachineFiles
 from ..network.bus import Bus, LocalBus
@@ -36,6 +37,24 @@ class Model:
         return self.nodes[name]
 
 
+def _with_supplier_quality(cfg: NodeConfig, ppm: dict[str, float]) -> NodeConfig:
+    """``cfg`` with every feeder that does not say its supplier quality taking the BOM's."""
+
+    def fix(f: FeederConfig) -> FeederConfig:
+        if f.supplier_ppm is None and f.part in ppm:
+            return f.model_copy(update={"supplier_ppm": ppm[f.part]})
+        return f
+
+    changes: dict[str, object] = {}
+    for name in type(cfg).model_fields:
+        value = getattr(cfg, name)
+        if isinstance(value, FeederConfig):
+            changes[name] = fix(value)
+        elif isinstance(value, list) and value and all(isinstance(v, FeederConfig) for v in value):
+            changes[name] = [fix(v) for v in value]
+    return cfg.model_copy(update=changes) if changes else cfg
+
+
 def _run_key(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "-", name).strip("-") or "run"
 
@@ -60,9 +79,10 @@ def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None) -> Model:
         },
     )
     nodes: dict[str, Node] = {}
+    ppm = {b.part_number: b.supplier_ppm for b in scenario.product.bom} if scenario.product is not None else {}
     for section, _, cfg in scenario.nodes():
         cls = NODE_KINDS[(section, cfg.kind)]  # type: ignore[attr-defined]
-        nodes[cfg.name] = cls(sim, cfg, ctx)
+        nodes[cfg.name] = cls(sim, _with_supplier_quality(cfg, ppm), ctx)
     for node in nodes.values():
         node.connect(nodes)
     model = Model(sim, scenario, nodes, crews)
@@ -70,7 +90,7 @@ def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None) -> Model:
         network = PlantNetwork(sim, scenario.network)
         model.network = network
         model.bus = bus if bus is not None else LocalBus(sim, network, run=_run_key(scenario.name))
-        cim = CimContext(model.bus, network, nodes, MachineFiles.of(scenario.programs))
+        cim = CimContext(model.bus, network, nodes, MachineFiles.of(scenario.programs), scenario.product)
         for ccfg in scenario.computers:
             COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
         model.computers = cim.computers

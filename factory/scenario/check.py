@@ -130,7 +130,7 @@ def _check_references(scn: Scenario) -> Iterator[Problem]:
                     )
                 continue
             if kind == "feeds":
-                part = cfg.supply.part  # type: ignore[attr-defined]
+                part, name = name, cfg.feeds  # type: ignore[attr-defined]
                 f = feeders.get((name, part))
                 if name not in by_name:
                     yield Problem(section, i, key, f"unknown node {name!r} (expected a placement robot)")

@@ -28,6 +28,7 @@ from .check import Problem, check
 from .errors import ScenarioError, format_path
 from .expand import NODE_SECTIONS, ExpandError, Origin, expand
 from .locate import Path, locate, nearest_line
+from .product import load_product
 from .schema import Scenario, scenario_model
 
 __all__ = ["apply_overrides", "load", "loads", "parse_override"]
@@ -77,6 +78,9 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         validated = model.model_validate(doc)
     except ValidationError as exc:
         raise _translate(exc, doc, origins, positions, overridden, path) from None
+    product_cfg = validated.product  # type: ignore[attr-defined]
+    product = load_product(product_cfg, path) if product_cfg is not None else None
+    programs = tuple(validated.programs) + (product.programs if product is not None else ())  # type: ignore[attr-defined]
     scn = Scenario(
         meta=validated.scenario,  # type: ignore[attr-defined]
         results=validated.results,  # type: ignore[attr-defined]
@@ -88,7 +92,8 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         operators=dict(validated.operators),  # type: ignore[attr-defined]
         network=validated.network,  # type: ignore[attr-defined]
         computers=tuple(validated.computers),  # type: ignore[attr-defined]
-        programs=tuple(validated.programs),  # type: ignore[attr-defined]
+        programs=programs,
+        product=product,
         path=path,
         sha256=sha256 if sha256 is not None else hashlib.sha256(text.encode()).hexdigest(),
         document=doc,

@@ -19,10 +19,12 @@ from ..cells.manual import OperatorPoolConfig
 from ..cells.node import NodeConfig, kinds_in
 from ..cim.computers import COMPUTER_KINDS, ComputerConfig
 from ..cim.machine_files import ProgramConfig
+from ..cim.product import Product
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from ..network.topology import NetworkConfig
 from .expand import Origin
 from .locate import Path
+from .product import ProductConfig
 
 __all__ = [
     "DEFAULT_KINDS",
@@ -101,6 +103,7 @@ def scenario_model() -> type[BaseModel]:
     fields["network"] = (NetworkConfig, Field(default_factory=NetworkConfig))
     fields["computers"] = (list[_computer_type()], Field(default_factory=list))  # type: ignore[misc]
     fields["programs"] = (list[ProgramConfig], Field(default_factory=list))
+    fields["product"] = (ProductConfig | None, Field(None))
     return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
@@ -120,7 +123,8 @@ class Scenario:
         crews, calendars, operators: shared resources by name.
         network: the plant network (`[network]`).
         computers: the control system's computers (`[[computers]]`), in file order.
-        programs: the machine files (`[[programs]]`).
+        programs: the machine files (`[[programs]]`, and those of the product).
+        product: the product data (`[product]`), loaded from its files.
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
         document: the expanded, validated document (plain data).
@@ -137,6 +141,7 @@ class Scenario:
     network: NetworkConfig = field(default_factory=NetworkConfig)
     computers: tuple[ComputerConfig, ...] = ()
     programs: tuple[ProgramConfig, ...] = ()
+    product: Product | None = None
     path: str = "<memory>"
     sha256: str = ""
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)

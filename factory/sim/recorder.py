@@ -111,8 +111,26 @@ class PartRows:
     left_s: list[float] = field(default_factory=list)
     fate: list[str] = field(default_factory=list)
     where: list[str] = field(default_factory=list)
+    order: list[str] = field(default_factory=list)
+    defects: list[int] = field(default_factory=list)
+    opportunities: list[int] = field(default_factory=list)
 
-    def add(self, pid: int, ptype: str, origin: str, entered: float, left: float, fate: str, where: str) -> None:
+    def add(
+        self,
+        pid: int,
+        ptype: str,
+        origin: str,
+        entered: float,
+        left: float,
+        fate: str,
+        where: str,
+        order: str = "",
+        defects: int = 0,
+        opportunities: int = 0,
+    ) -> None:
+        self.order.append(order)
+        self.defects.append(defects)
+        self.opportunities.append(opportunities)
         self.id.append(pid)
         self.type.append(ptype)
         self.origin.append(origin)
@@ -130,7 +148,14 @@ class PartRows:
             "left_s": self.left_s,
             "fate": self.fate,
             "where": self.where,
+            "order": self.order,
+            "defects": self.defects,
+            "opportunities": self.opportunities,
         }
+
+
+def _order(part: Part) -> str:
+    return str(part.attrs.get("order", "")) if part.attrs else ""
 
 
 class Recorder:
@@ -235,7 +260,9 @@ class Recorder:
         if fate == "out":
             self.n_out += 1
         entered = part.entered if part.entered is not None else now
-        self.parts.add(part.id, part.type, part.origin, entered, now, fate, where)
+        self.parts.add(
+            part.id, part.type, part.origin, entered, now, fate, where, _order(part), part.defects, part.opportunities
+        )
         self.log("exit" if fate == "out" else fate, where, part.id, info)
         for hook in self.leave_hooks:
             hook(part, fate)
@@ -249,7 +276,7 @@ class Recorder:
     def lost(self, part: Part, where: str) -> None:
         """``part`` was never let in (a source with ``on_full = "drop"``)."""
         now = self._clock()
-        self.parts.add(part.id, part.type, part.origin, float("nan"), now, "lost", where)
+        self.parts.add(part.id, part.type, part.origin, float("nan"), now, "lost", where, _order(part))
         self.log("lost", where, part.id, part.type)
 
     # -- statistics ----------------------------------------------------------
@@ -326,5 +353,16 @@ class Recorder:
             s.close(now)
         for part in self.live.values():
             entered = part.entered if part.entered is not None else now
-            self.parts.add(part.id, part.type, part.origin, entered, float("nan"), "wip", "")
+            self.parts.add(
+                part.id,
+                part.type,
+                part.origin,
+                entered,
+                float("nan"),
+                "wip",
+                "",
+                _order(part),
+                part.defects,
+                part.opportunities,
+            )
         self._flush()

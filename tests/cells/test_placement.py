@@ -94,7 +94,7 @@ kind = "pretest"
 feeds = "r1"
 test = "5s"
 miss = {miss}
-supply = {{ part = "IC", capacity = 500, refill = "1m", supplier_ppm = 200000 }}
+supplies = [{{ part = "IC", capacity = 500, refill = "1m", supplier_ppm = 200000 }}]
 [[sinks]]
 name = "out"
 """

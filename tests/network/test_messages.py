@@ -47,6 +47,8 @@ def test_the_isa95_message_types_are_registered() -> None:
         "material-request",
         "inventory-update",
         "ack",
+        "program-request",
+        "consumption-report",
     }
     for cls in MESSAGE_TYPES.values():
         assert cls.VERSION >= 1 and cls.__doc__

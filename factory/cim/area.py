@@ -1,0 +1,139 @@
+"""Area controllers: they manage the cell controllers of an area.
+
+On every work order the shop floor releases, an area controller sends each of
+its cells a dispatch with the operations of that cell's devices (from the
+process plan) and their programs for the order's variant. It collects the
+cells' reports and tells the shop floor (and the MES) when a work order has
+been through the whole area. Every ``status_every`` seconds it sends the line
+supervisor a status report with its counts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from typing import Any, Literal
+
+import simpy
+from pydantic import Field
+
+from ..config import Name, PositiveSeconds
+from ..network.bus import Delivery
+from ..network.messages import Dispatch, OperationComplete, StatusReport, WorkOrderRelease
+from ..sim.simulation import Simulation
+from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
+
+__all__ = ["AreaController", "AreaControllerConfig"]
+
+
+class AreaControllerConfig(ComputerConfig):
+    """An area controller (`kind = "area"`)."""
+
+    doc_title = "area controller"
+
+    kind: Literal["area"] = "area"
+    cells: list[Name] = Field(description="Its cell controllers.")
+    reports_to: Name = Field(description="The shop-floor computer.")
+    mes: Name | None = Field(None, description="The MES computer that gets a copy of the area's reports.")
+    supervisor: Name | None = Field(None, description="The line supervisor that gets status reports.")
+    status_every: PositiveSeconds = Field(300.0, description="Period of status reports, seconds.")
+
+    def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
+        refs = super().references()
+        refs += [(("cells", i), "computer", c) for i, c in enumerate(self.cells)]
+        refs.append((("reports_to",), "computer", self.reports_to))
+        for key in ("mes", "supervisor"):
+            value = getattr(self, key)
+            if value is not None:
+                refs.append(((key,), "computer", value))
+        return refs
+
+
+@register_computer_kind
+class AreaController(Computer):
+    """See the module docstring."""
+
+    kind = "area"
+    config_type = AreaControllerConfig
+    config: AreaControllerConfig
+
+    def __init__(self, sim: Simulation, config: AreaControllerConfig, ctx: CimContext) -> None:
+        super().__init__(sim, config, ctx)
+        self.open: dict[str, set[str]] = {}  # work order -> cells not done yet
+        self.n_released = 0
+        self.n_done = 0
+        self.n_scrapped = 0
+
+    def start(self) -> None:
+        super().start()
+        if self.config.supervisor is not None:
+            self.sim.process(self._status())
+
+    def _cell_ops(self, cell: str, variant: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        comp = self.ctx.computers.get(cell)
+        devices = comp.config.controls if comp is not None else []
+        ops, programs = [], []
+        for step in self.product.plan:
+            if step.device in devices:
+                ops.append(step.operation)
+                programs.append(self.product.program(step.operation, variant))
+        return tuple(ops), tuple(programs)
+
+    def on_message(self, delivery: Delivery) -> None:
+        msg = delivery.message
+        if isinstance(msg, WorkOrderRelease):
+            if msg.work_order_id in self.open:
+                return
+            self.n_released += 1
+            waiting: set[str] = set()
+            for cell in self.config.cells:
+                ops, programs = self._cell_ops(cell, msg.variant)
+                if not ops:
+                    continue
+                waiting.add(f"cell:{cell}")
+                self.send(
+                    cell,
+                    Dispatch(
+                        work_order_id=msg.work_order_id,
+                        cell=cell,
+                        operations=ops,
+                        programs=programs,
+                        variant=msg.variant,
+                        serial=msg.serial,
+                        order_id=msg.order_id,
+                    ),
+                )
+            self.open[msg.work_order_id] = waiting
+        elif isinstance(msg, OperationComplete) and msg.work_order_id in self.open:
+            waiting = self.open[msg.work_order_id]
+            waiting.discard(msg.operation)
+            if msg.result == "scrap" or not waiting:
+                del self.open[msg.work_order_id]
+                if msg.result == "scrap":
+                    self.n_scrapped += 1
+                else:
+                    self.n_done += 1
+                report = OperationComplete(
+                    work_order_id=msg.work_order_id,
+                    device=self.path,
+                    operation=f"area:{self.name}",
+                    t_s=self.sim.now,
+                    result=msg.result,
+                )
+                self.send(self.config.reports_to, report)
+                if self.config.mes is not None:
+                    self.send(self.config.mes, report)
+
+    def _status(self) -> Generator[simpy.Event, Any, None]:
+        assert self.config.supervisor is not None
+        while True:
+            yield self.sim.timeout(self.config.status_every)
+            if self.up:
+                counts = {
+                    "released": self.n_released,
+                    "done": self.n_done,
+                    "scrapped": self.n_scrapped,
+                    "open": len(self.open),
+                }
+                self.send(
+                    self.config.supervisor, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts)
+                )

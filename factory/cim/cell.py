@@ -1,0 +1,296 @@
+"""Cell controllers: they run every device of a cell.
+
+The seed's CIM paper: a cell controller "controls all devices of a cell: device
+status, production rates, production quality, program download/upload per
+production run". Here a cell controller
+
+* receives a **dispatch** from its area controller for every work order: the
+  operations of the cell's devices and their programs for the order's variant;
+* before a device works on a unit (a pallet, identified by its bar code) it makes
+  sure the program is there — downloading it from the program server over the
+  network if the cell does not have it yet — and loaded into the device (a
+  changeover when the device last ran another program); then it tells the device
+  what to place (the process plan's items for the variant);
+* starts the AS/RS on a work order (when it controls one and the dispatch asks
+  for the ``load`` operation);
+* counts production and reports each work order's passage through the cell to
+  its area controller, and what the cell's robots consumed, lot by lot, to the
+  MES;
+* asks the material computer for a refill when a feeder runs low.
+
+A crashed cell controller stops its devices; the dispatches it got are kept (on
+disk) and it asks again for what was in flight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import simpy
+from pydantic import Field
+
+from ..cells.asrs import Asrs
+from ..cells.control import Recipe
+from ..cells.feeders import Feeder
+from ..cells.node import EquipmentNode
+from ..cells.placer import Placer
+from ..cells.server import Server
+from ..config import Name
+from ..network.bus import Delivery
+from ..network.messages import (
+    ConsumptionReport,
+    Dispatch,
+    InventoryUpdate,
+    MaterialRequest,
+    OperationComplete,
+    ProgramDownload,
+    ProgramRequest,
+)
+from ..sim.part import Part
+from ..sim.simulation import Simulation
+from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
+
+__all__ = ["CellController", "CellControllerConfig"]
+
+
+class CellControllerConfig(ComputerConfig):
+    """A cell controller (`kind = "cell"`)."""
+
+    doc_title = "cell controller"
+
+    kind: Literal["cell"] = "cell"
+    reports_to: Name | None = Field(None, description="Its area controller (production reports).")
+    programs_from: Name | None = Field(None, description="The program server it downloads programs from.")
+    mes: Name | None = Field(None, description="The MES computer that gets consumption reports.")
+    material: Name | None = Field(None, description="The material computer that brings refills.")
+    preload: bool = Field(False, description="Start with every program of its devices already downloaded.")
+
+    def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
+        refs = super().references()
+        for key in ("reports_to", "programs_from", "mes", "material"):
+            value = getattr(self, key)
+            if value is not None:
+                refs.append(((key,), "computer", value))
+        return refs
+
+
+@dataclass
+class _Order:
+    dispatch: Dispatch
+    consumed: list[tuple[str, str, int, int]] = field(default_factory=list)
+    done_ops: set[str] = field(default_factory=set)
+    scrapped: bool = False
+
+
+@register_computer_kind
+class CellController(Computer):
+    """See the module docstring."""
+
+    kind = "cell"
+    config_type = CellControllerConfig
+    config: CellControllerConfig
+
+    def __init__(self, sim: Simulation, config: CellControllerConfig, ctx: CimContext) -> None:
+        super().__init__(sim, config, ctx)
+        self.orders: dict[str, _Order] = {}
+        self.waiting: dict[str, simpy.Event] = {}  # work order -> fires on its dispatch
+        self.library: set[str] = set()  # programs downloaded to the cell
+        self.downloads: dict[str, simpy.Event] = {}  # program -> fires when downloaded
+        self.loaded: dict[str, str] = {}  # server path -> program loaded in the device
+        self.material_waits: dict[str, simpy.Event] = {}  # feeder path -> fires on refill
+        self.n_units = 0
+        self.n_scrapped = 0
+        self.n_downloads = 0
+        self._ops = {d.name: self._op_of(d) for d in self.devices}
+        self._asrs = next((d for d in self.devices if isinstance(d, Asrs)), None)
+        if config.preload:
+            for device in self.devices:
+                step = self.product.step_of(device.name) if ctx.product is not None else None
+                if step is not None:
+                    self.library |= {self.product.program(step.operation, v) for v in self.product.variants()}
+
+    def _op_of(self, device: EquipmentNode) -> str | None:
+        if self.ctx.product is None:
+            return None
+        step = self.ctx.product.step_of(device.name)
+        return step.operation if step is not None else None
+
+    # -- messages ------------------------------------------------------------
+    def on_message(self, delivery: Delivery) -> None:
+        msg = delivery.message
+        if isinstance(msg, Dispatch):
+            self._dispatched(msg)
+        elif isinstance(msg, ProgramDownload):
+            self.library.add(msg.program_id)
+            self.n_downloads += 1
+            ev = self.downloads.pop(msg.program_id, None)
+            if ev is not None:
+                ev.succeed()
+        elif isinstance(msg, InventoryUpdate) and msg.reason == "refill":
+            ev = self.material_waits.pop(msg.location, None)
+            if ev is not None:
+                ev.succeed()
+
+    def _dispatched(self, msg: Dispatch) -> None:
+        if msg.work_order_id in self.orders:
+            return
+        self.orders[msg.work_order_id] = _Order(msg)
+        for program in msg.programs:
+            self._fetch(program)
+        ev = self.waiting.pop(msg.work_order_id, None)
+        if ev is not None:
+            ev.succeed()
+        if self._asrs is not None and "load" in msg.operations:
+            self._asrs.release(
+                {"work_order": msg.work_order_id, "order": msg.order_id, "variant": msg.variant, "serial": msg.serial}
+            )
+
+    def _fetch(self, program: str) -> simpy.Event | None:
+        """Make sure ``program`` is downloaded: None if it is, else the event of its download."""
+        if program in self.library:
+            return None
+        ev = self.downloads.get(program)
+        if ev is None:
+            ev = self.downloads[program] = self.sim.event()
+            source = self.config.programs_from
+            if source is None:  # no program server: the cell's own disk
+                self.library.add(program)
+                del self.downloads[program]
+                return None
+            device = next((d.name for d in self.devices if self._program_device(d.name, program)), "")
+            self.send(source, ProgramRequest(device=device, program_id=program))
+        return ev
+
+    def _program_device(self, device: str, program: str) -> bool:
+        return self.ctx.machine_files.has(device, program)
+
+    def on_restart(self, down_since: float) -> None:
+        # Requests that were in flight when it crashed are asked again.
+        for program in list(self.downloads):
+            if self.config.programs_from is not None:
+                device = next((d.name for d in self.devices if self._program_device(d.name, program)), "")
+                self.send(self.config.programs_from, ProgramRequest(device=device, program_id=program))
+        for location, _ in list(self.material_waits.items()):
+            feeder = self._feeder_at(location)
+            if feeder is not None and self.config.material is not None:
+                self.send(self.config.material, self._material_request(feeder))
+
+    # -- the devices' side (local I/O) ---------------------------------------
+    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+        op = self._ops.get(device.name)
+        wo = part.attrs.get("work_order") if part.attrs else None
+        if op is None or wo is None:
+            return Recipe()
+        order = self.orders.get(str(wo))
+        if order is not None:
+            program = self.product.program(op, order.dispatch.variant)
+            if program in self.library:
+                return self._recipe(device, server, op, order, program)
+        return self.sim.process(self._prepare(device, server, op, str(wo)))
+
+    def _prepare(self, device: EquipmentNode, server: Server, op: str, wo: str) -> Generator[simpy.Event, Any, Recipe]:
+        while wo not in self.orders:
+            ev = self.waiting.get(wo)
+            if ev is None:
+                ev = self.waiting[wo] = self.sim.event()
+            yield ev
+        order = self.orders[wo]
+        program = self.product.program(op, order.dispatch.variant)
+        while program not in self.library:
+            ev2 = self._fetch(program)
+            if ev2 is not None:
+                yield ev2
+        return self._recipe(device, server, op, order, program)
+
+    def _recipe(self, device: EquipmentNode, server: Server, op: str, order: _Order, program: str) -> Recipe:
+        prog = self.ctx.machine_files.program(device.name, program)
+        changeover = 0.0 if self.loaded.get(server.path) == program else prog.load
+        self.loaded[server.path] = program
+        items = self.product.items(op, order.dispatch.variant) if isinstance(device, Placer) else ()
+        return Recipe(program, changeover, items, order.dispatch.work_order_id)
+
+    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+        op = self._ops.get(device.name)
+        wo = part.attrs.get("work_order") if part.attrs else None
+        if op is None or wo is None:
+            return
+        order = self.orders.get(str(wo))
+        if order is None:
+            return
+        consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
+        if consumed is not None:
+            order.consumed.extend(consumed.get(server.index, []))
+        order.done_ops.add(op)
+        if not ok:
+            order.scrapped = True
+        cell_ops = set(order.dispatch.operations)
+        if order.done_ops >= cell_ops or not ok:
+            self._unit_done(order, ok)
+
+    def _unit_done(self, order: _Order, ok: bool) -> None:
+        d = order.dispatch
+        now = self.sim.now
+        self.n_units += 1
+        if not ok:
+            self.n_scrapped += 1
+        if order.consumed and self.config.mes is not None:
+            self.send(
+                self.config.mes,
+                ConsumptionReport(
+                    work_order_id=d.work_order_id,
+                    source=self.path,
+                    part_numbers=tuple(c[0] for c in order.consumed),
+                    lots=tuple(c[1] for c in order.consumed),
+                    quantities=tuple(c[2] for c in order.consumed),
+                    defects=tuple(c[3] for c in order.consumed),
+                    t_s=now,
+                ),
+            )
+        if self.config.reports_to is not None:
+            self.send(
+                self.config.reports_to,
+                OperationComplete(
+                    work_order_id=d.work_order_id,
+                    device=self.path,
+                    operation=f"cell:{self.name}",
+                    t_s=now,
+                    result="ok" if ok else "scrap",
+                ),
+            )
+        del self.orders[d.work_order_id]
+
+    # -- material ------------------------------------------------------------
+    def _feeder_at(self, location: str) -> Feeder | None:
+        for device in self.devices:
+            for feeder in getattr(device, "feeders", {}).values():
+                if feeder.path == location:
+                    return feeder
+        return None
+
+    def _material_request(self, feeder: Feeder) -> MaterialRequest:
+        return MaterialRequest(
+            source=self.path, part_number=feeder.part, quantity=feeder.capacity, location=feeder.path
+        )
+
+    def request_material(self, device: EquipmentNode, feeder: Feeder) -> simpy.Event:
+        """A feeder of ``device`` runs low: ask the material computer (or refill locally)."""
+        ev = self.sim.event()
+        if self.config.material is None:
+            timer = self.sim.timeout(feeder.config.refill.sample(self.sim.stream(f"{feeder.path}/refill")))
+            timer.callbacks.append(lambda _: _fire(ev))
+            return ev
+        self.material_waits[feeder.path] = ev
+        self.send(self.config.material, self._material_request(feeder))
+        return ev
+
+    def stats(self) -> dict[str, Any]:
+        row = super().stats()
+        row["units"] = self.n_units
+        row["downloads"] = self.n_downloads
+        return row
+
+
+def _fire(ev: simpy.Event) -> None:
+    ev.succeed()

@@ -1,0 +1,148 @@
+"""The MES: shop-floor state in an embedded SQLite database.
+
+The MES computer keeps what the shop floor needs to know and a user may want to
+query with any SQLite tool, in these tables:
+
+* ``work_orders`` — every released work order: order, serial number, variant,
+  when it was placed and released, its status and the last area it finished;
+* ``genealogy`` — for every unit (serial), the component lots that went into it
+  and where, from the consumption reports of the cells: what the simulated
+  operations actually consumed;
+* ``inventory_transactions`` — material issued to units (negative) and refills
+  received (positive), by part number and lot;
+* ``quality_results`` — every inspection and test result, by serial;
+* ``machine_files`` — the programs of every device.
+
+It is written while the run goes on, into a temporary file, which
+``RunResult.save()`` moves into the results folder as ``mes.sqlite``.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+import tempfile
+from typing import Any, Literal
+
+from pydantic import Field
+
+from ..network.bus import Delivery
+from ..network.messages import ConsumptionReport, InventoryUpdate, OperationComplete, QualityResult, WorkOrderRelease
+from ..sim.simulation import Simulation
+from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
+
+__all__ = ["MES_TABLES", "MesComputer", "MesConfig"]
+
+MES_TABLES = {
+    "work_orders": (
+        "work_order TEXT PRIMARY KEY, order_id TEXT, serial TEXT, variant TEXT, placed_s REAL, "
+        "released_s REAL, status TEXT, completed_s REAL, last_area TEXT"
+    ),
+    "genealogy": (
+        "serial TEXT, work_order TEXT, part_number TEXT, lot TEXT, qty INTEGER, defects INTEGER, source TEXT, t_s REAL"
+    ),
+    "inventory_transactions": (
+        "t_s REAL, location TEXT, part_number TEXT, lot TEXT, delta INTEGER, reason TEXT, work_order TEXT"
+    ),
+    "quality_results": "serial TEXT, work_order TEXT, station TEXT, test TEXT, passed INTEGER, result TEXT, t_s REAL",
+    "machine_files": (
+        "device TEXT, program TEXT, version INTEGER, size_bytes INTEGER, load_s REAL, capability TEXT, calibration TEXT"
+    ),
+}
+
+
+class MesConfig(ComputerConfig):
+    """The MES (`kind = "mes"`): the shop-floor database."""
+
+    doc_title = "MES"
+
+    kind: Literal["mes"] = "mes"
+    final_area: str | None = Field(None, description="Area whose completion means a work order is shipped.")
+
+
+@register_computer_kind
+class MesComputer(Computer):
+    """See the module docstring."""
+
+    kind = "mes"
+    config_type = MesConfig
+    config: MesConfig
+
+    def __init__(self, sim: Simulation, config: MesConfig, ctx: CimContext) -> None:
+        super().__init__(sim, config, ctx)
+        fd, self.path_db = tempfile.mkstemp(prefix="factory-mes-", suffix=".sqlite")
+        os.close(fd)
+        self.db = sqlite3.connect(self.path_db)
+        self.db.execute("PRAGMA journal_mode = MEMORY")
+        self.db.execute("PRAGMA synchronous = OFF")
+        for table, columns in MES_TABLES.items():
+            self.db.execute(f"CREATE TABLE {table} ({columns})")
+        self.db.executemany(
+            "INSERT INTO machine_files VALUES (?, ?, ?, ?, ?, ?, ?)",
+            [
+                (p.device, p.program, p.version, p.size_bytes, p.load, p.capability, p.calibration)
+                for p in ctx.machine_files.programs
+            ],
+        )
+        self.serials: dict[str, str] = {}
+        self.n_rows = 0
+
+    def on_message(self, delivery: Delivery) -> None:
+        msg = delivery.message
+        db = self.db
+        if isinstance(msg, WorkOrderRelease):
+            self.serials[msg.work_order_id] = msg.serial
+            db.execute(
+                "INSERT OR IGNORE INTO work_orders VALUES (?, ?, ?, ?, ?, ?, 'released', NULL, NULL)",
+                (msg.work_order_id, msg.order_id, msg.serial, msg.variant, msg.placed_s, msg.released_s),
+            )
+        elif isinstance(msg, ConsumptionReport):
+            serial = self.serials.get(msg.work_order_id, "")
+            rows = list(zip(msg.part_numbers, msg.lots, msg.quantities, msg.defects, strict=True))
+            db.executemany(
+                "INSERT INTO genealogy VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                [(serial, msg.work_order_id, pn, lot, q, d, msg.source, msg.t_s) for pn, lot, q, d in rows],
+            )
+            db.executemany(
+                "INSERT INTO inventory_transactions VALUES (?, ?, ?, ?, ?, 'issue', ?)",
+                [(msg.t_s, msg.source, pn, lot, -q, msg.work_order_id) for pn, lot, q, _ in rows],
+            )
+            self.n_rows += 2 * len(rows)
+        elif isinstance(msg, InventoryUpdate):
+            db.execute(
+                "INSERT INTO inventory_transactions VALUES (?, ?, ?, ?, ?, ?, '')",
+                (self.sim.now, msg.location, msg.part_number, msg.lot, msg.delta, msg.reason),
+            )
+        elif isinstance(msg, QualityResult):
+            db.execute(
+                "INSERT INTO quality_results VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (
+                    self.serials.get(msg.work_order_id, ""),
+                    msg.work_order_id,
+                    msg.station,
+                    msg.test,
+                    int(msg.passed),
+                    msg.result,
+                    msg.t_s,
+                ),
+            )
+        elif isinstance(msg, OperationComplete) and msg.operation.startswith("area:"):
+            area = msg.operation.removeprefix("area:")
+            status = (
+                "scrapped" if msg.result == "scrap" else "shipped" if area == self.config.final_area else "in-process"
+            )
+            db.execute(
+                "UPDATE work_orders SET status = ?, last_area = ?, completed_s = ? WHERE work_order = ?",
+                (status, msg.operation.removeprefix("area:"), msg.t_s, msg.work_order_id),
+            )
+
+    def database(self) -> str:
+        """Commit and close the database; its (temporary) file."""
+        if self.db is not None:
+            self.db.commit()
+            self.db.close()
+            self.db = None  # type: ignore[assignment]
+        return self.path_db
+
+    def stats(self) -> dict[str, Any]:
+        return {**super().stats(), "db_rows": self.n_rows}
