@@ -79,6 +79,8 @@ class Product:
     _by_op: dict[str, list[BomLine]] = field(default_factory=dict, init=False, repr=False)
     _by_device: dict[str, PlanStep] = field(default_factory=dict, init=False, repr=False)
     _steps: dict[str, PlanStep] = field(default_factory=dict, init=False, repr=False)
+    _chosen: dict[str, dict[str, str]] = field(default_factory=dict, init=False, repr=False)
+    _items: dict[tuple[str, str], tuple[tuple[str, int], ...]] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         for line in self.bom:
@@ -94,6 +96,9 @@ class Product:
 
     def chosen(self, variant: str) -> dict[str, str]:
         """The option values of ``variant``."""
+        hit = self._chosen.get(variant)
+        if hit is not None:
+            return hit
         values = variant.split("-")
         if len(values) != len(self.options):
             raise KeyError(f"unknown variant {variant!r}")
@@ -101,6 +106,7 @@ class Product:
         for o in self.options:
             if out[o.name] not in o.values:
                 raise KeyError(f"unknown variant {variant!r}")
+        self._chosen[variant] = out
         return out
 
     # -- the plan ------------------------------------------------------------
@@ -113,8 +119,13 @@ class Product:
 
     def items(self, operation: str, variant: str) -> tuple[tuple[str, int], ...]:
         """(part number, quantity) placed by ``operation`` in ``variant``."""
-        chosen = self.chosen(variant)
-        return tuple((b.part_number, b.qty) for b in self._by_op.get(operation, []) if b.applies_to(chosen))
+        key = (operation, variant)
+        hit = self._items.get(key)
+        if hit is None:
+            chosen = self.chosen(variant)
+            hit = tuple((b.part_number, b.qty) for b in self._by_op.get(operation, []) if b.applies_to(chosen))
+            self._items[key] = hit
+        return hit
 
     def program(self, operation: str, variant: str) -> str:
         """The program ``operation`` runs for ``variant``."""

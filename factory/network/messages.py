@@ -26,6 +26,7 @@ import json
 import math
 import types
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar, Union, get_args, get_origin
 
@@ -69,9 +70,9 @@ class Message:
     def body(self) -> dict[str, Any]:
         """The fields as plain JSON data."""
         out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
+        for name, container in _LAYOUT[type(self)]:
+            v = getattr(self, name)
+            out[name] = list(v) if container == "tuple" else (dict(v) if container == "dict" else v)
         return out
 
     def encode(self) -> bytes:
@@ -91,7 +92,11 @@ M = TypeVar("M", bound=type[Message])
 
 #: Message classes by ``TYPE``.
 MESSAGE_TYPES: dict[str, type[Message]] = {}
-_FIELDS: dict[type[Message], dict[str, tuple[Any, bool]]] = {}
+Converter = Callable[[Any, str], Any]
+#: Per class: field name -> (converter from JSON data, required).
+_FIELDS: dict[type[Message], dict[str, tuple[Converter, bool]]] = {}
+#: Per class: (field name, "tuple" / "dict" / "") for encoding.
+_LAYOUT: dict[type[Message], list[tuple[str, str]]] = {}
 
 
 def register_message(cls: M) -> M:
@@ -101,60 +106,89 @@ def register_message(cls: M) -> M:
     if cls.TYPE in MESSAGE_TYPES and MESSAGE_TYPES[cls.TYPE] is not cls:
         raise ValueError(f"message type {cls.TYPE!r} is already registered")
     hints = typing.get_type_hints(cls)
+    fields = dataclasses.fields(cls)
     _FIELDS[cls] = {
         f.name: (
-            hints[f.name],
+            _converter(hints[f.name]),
             f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
         )
-        for f in dataclasses.fields(cls)
+        for f in fields
     }
+    _LAYOUT[cls] = [
+        (f.name, "tuple" if get_origin(hints[f.name]) is tuple else "dict" if get_origin(hints[f.name]) is dict else "")
+        for f in fields
+    ]
     MESSAGE_TYPES[cls.TYPE] = cls
     return cls
 
 
-def _check(value: Any, hint: Any, where: str) -> Any:
-    """``value`` converted to ``hint`` (lists to tuples), or a MessageError."""
+def _str(value: Any, where: str) -> str:
+    if type(value) is not str:
+        raise MessageError(f"{where}: expected a string, got {type(value).__name__}")
+    return value
+
+
+def _int(value: Any, where: str) -> int:
+    if type(value) is not int:
+        raise MessageError(f"{where}: expected an integer, got {type(value).__name__}")
+    return value
+
+
+def _float(value: Any, where: str) -> float:
+    t = type(value)
+    if (t is not float and t is not int) or not math.isfinite(value):
+        raise MessageError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _bool(value: Any, where: str) -> bool:
+    if type(value) is not bool:
+        raise MessageError(f"{where}: expected true or false, got {type(value).__name__}")
+    return value
+
+
+def _converter(hint: Any) -> Converter:
+    """A function checking JSON data against ``hint`` and converting it (lists to tuples)."""
     origin = get_origin(hint)
     if origin in (Union, types.UnionType):
-        options = get_args(hint)
-        if value is None and type(None) in options:
-            return None
-        errors = []
-        for opt in options:
-            if opt is type(None):
-                continue
-            try:
-                return _check(value, opt, where)
-            except MessageError as exc:
-                errors.append(str(exc))
-        raise MessageError(errors[0])
+        options = [o for o in get_args(hint) if o is not type(None)]
+        optional = type(None) in get_args(hint)
+        convs = [_converter(o) for o in options]
+
+        def union(value: Any, where: str) -> Any:
+            if value is None and optional:
+                return None
+            errors = []
+            for conv in convs:
+                try:
+                    return conv(value, where)
+                except MessageError as exc:
+                    errors.append(str(exc))
+            raise MessageError(errors[0])
+
+        return union
     if origin is tuple:
-        if not isinstance(value, list):
-            raise MessageError(f"{where}: expected a list, got {type(value).__name__}")
-        (item, _) = get_args(hint)
-        return tuple(_check(v, item, f"{where}[{i}]") for i, v in enumerate(value))
+        item = _converter(get_args(hint)[0])
+
+        def seq(value: Any, where: str) -> tuple[Any, ...]:
+            if type(value) is not list:
+                raise MessageError(f"{where}: expected a list, got {type(value).__name__}")
+            return tuple(item(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+        return seq
     if origin is dict:
-        if not isinstance(value, dict):
-            raise MessageError(f"{where}: expected an object, got {type(value).__name__}")
-        _, vt = get_args(hint)
-        return {str(k): _check(v, vt, f"{where}.{k}") for k, v in value.items()}
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise MessageError(f"{where}: expected true or false, got {type(value).__name__}")
-        return value
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise MessageError(f"{where}: expected an integer, got {type(value).__name__}")
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise MessageError(f"{where}: expected a finite number, got {value!r}")
-        return float(value)
-    if hint is str:
-        if not isinstance(value, str):
-            raise MessageError(f"{where}: expected a string, got {type(value).__name__}")
-        return value
-    raise MessageError(f"{where}: unsupported field type {hint!r}")  # pragma: no cover
+        val = _converter(get_args(hint)[1])
+
+        def mapping(value: Any, where: str) -> dict[str, Any]:
+            if type(value) is not dict:
+                raise MessageError(f"{where}: expected an object, got {type(value).__name__}")
+            return {str(k): val(v, f"{where}.{k}") for k, v in value.items()}
+
+        return mapping
+    simple: dict[Any, Converter] = {str: _str, int: _int, float: _float, bool: _bool}
+    if hint in simple:
+        return simple[hint]
+    raise TypeError(f"unsupported message field type {hint!r}")  # pragma: no cover
 
 
 def decode(data: bytes | str) -> Message:
@@ -182,12 +216,12 @@ def decode(data: bytes | str) -> Message:
         if key not in fields:
             raise MessageError(f"{kind}: unknown field {key!r} (expected: {', '.join(fields)})")
     kwargs: dict[str, Any] = {}
-    for name, (hint, required) in fields.items():
+    for name, (conv, required) in fields.items():
         if name not in body:
             if required:
                 raise MessageError(f"{kind}: missing field {name!r}")
             continue
-        kwargs[name] = _check(body[name], hint, f"{kind}.{name}")
+        kwargs[name] = conv(body[name], f"{kind}.{name}")
     return cls(**kwargs)
 
 
