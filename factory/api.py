@@ -42,7 +42,7 @@ import pandas as pd
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
 from .reports.kpis import MESSAGE_COLUMNS, line_kpis, message_kpis, message_summary, station_table
-from .reports.orders import order_kpis, quality_kpis
+from .reports.orders import order_backlog, order_kpis, quality_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
 from .scenario.loader import load
@@ -287,6 +287,12 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
             }
         )
         ts = pd.concat([ts, ts_states], ignore_index=True) if len(ts_states) else ts
+    if not orders.empty and len(ts):
+        line = ts[ts["entity"] == "line"]
+        backlog = order_backlog(orders, parts, line["time_s"].drop_duplicates())
+        backlog["interval_s"] = backlog["time_s"].map(dict(zip(line["time_s"], line["interval_s"], strict=False)))
+        backlog["state"] = None
+        ts = pd.concat([ts, backlog[list(ts.columns)]], ignore_index=True)
     ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
     ts["state"] = ts["state"].astype("string")
     provenance = {

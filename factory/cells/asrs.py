@@ -140,7 +140,7 @@ class Asrs(EquipmentNode):
             if self.config.base is not None:
                 (lot, n, bad), *_ = self.feeders[self.config.base.part].take(1)
                 rec.component(self.config.base.part, lot, n, bad, "placed", part.id, self.path)
-                part.defects += bad
+                part.add_defects(bad)
                 part.opportunities += 1
                 consumed.append((self.config.base.part, lot, n, bad))
             yield from server.work(part, self._load())

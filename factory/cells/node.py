@@ -305,7 +305,7 @@ class EquipmentNode(Node):
         """Add the operation's defect opportunities; a defect with probability ``defect_rate``."""
         part.opportunities += getattr(self.config, "opportunities", 0)
         if self._quality is not None and self._quality.random() < self.config.defect_rate:
-            part.defects += 1
+            part.add_defects(1)
 
 
 N = TypeVar("N", bound=type[Node])

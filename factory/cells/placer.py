@@ -127,8 +127,8 @@ class Placer(EquipmentNode):
                     for lot, n, bad in got:
                         rec.component(pn, lot, n, bad, "placed", part.id, self.path)
                         consumed.append((pn, lot, n, bad))
-                        part.defects += bad
-                    part.defects += bad_place
+                        part.add_defects(bad)
+                    part.add_defects(bad_place)
                     part.opportunities += k
                     self.n_placed += k
                     left -= k

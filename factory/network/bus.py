@@ -142,15 +142,28 @@ class Bus:
         raise NotImplementedError
 
     # -- receiving -----------------------------------------------------------
-    def arrive(self, header: Header, payload: bytes, record: MessageRecord) -> None:
-        """The bytes reached the destination host now; they are admitted this instant."""
+    def arrive(self, header: Header, payload: bytes, record: MessageRecord, *, sole: bool = False) -> None:
+        """The bytes reached the destination host now; they are admitted this instant.
+
+        ``sole``: the caller is the only callback of the kernel event being
+        processed. Then, if nothing else is scheduled for this instant and no
+        other delivery is waiting for it, the admission step runs at once: what
+        happens is exactly what the deferred admission would do (it would be the
+        next event), one kernel event sooner.
+        """
         now = self.sim.now
         record.delivered_s = now
         record.status = "delivered"
-        self._pending.setdefault(now, []).append((header, payload))
-        if now not in self._armed:
-            self._armed.add(now)
-            self._defer_admission()
+        batch = self._pending.get(now)
+        if batch is not None:
+            batch.append((header, payload))
+            return
+        if sole and self.sim.env.peek() > now:
+            self._admit(now, [(header, payload)])
+            return
+        self._pending[now] = [(header, payload)]
+        self._armed.add(now)
+        self._defer_admission()
 
     def lost(self, record: MessageRecord, link: str) -> None:
         """The message was dropped at ``link``."""
@@ -169,8 +182,12 @@ class Bus:
             self._defer_admission()
             return
         self._armed.discard(now)
-        due = self._pending.pop(now, [])
-        due.sort(key=lambda hp: (hp[0].source, hp[0].seq))
+        self._admit(now, self._pending.pop(now, []))
+
+    def _admit(self, now: float, due: list[tuple[Header, bytes]]) -> None:
+        """The admission step of instant ``now``: decode and hand over in (source, seq) order."""
+        if len(due) > 1:
+            due.sort(key=lambda hp: (hp[0].source, hp[0].seq))
         log = self.sim.recorder.log
         for header, payload in due:
             message = decode(payload)
@@ -212,12 +229,12 @@ class LocalBus(Bus):
     def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
         if self.network is None:
             timer = self.sim.timeout(self.latency_s)
-            timer.callbacks.append(lambda _: self.arrive(header, payload, record))
+            timer.callbacks.append(lambda _: self.arrive(header, payload, record, sole=True))
             return
         self.network.transmit(
             self.hosts[header.source],
             self.hosts[header.dest],
             size,
-            lambda: self.arrive(header, payload, record),
+            lambda: self.arrive(header, payload, record, sole=True),
             lambda link: self.lost(record, link),
         )

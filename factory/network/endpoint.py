@@ -58,16 +58,20 @@ class Endpoint:
         self.n_given_up = 0
         #: Whether the controller behind this endpoint is running (a crashed one hears nothing).
         self.alive = True
+        self._sent: simpy.Event | None = None
         bus.attach(path, self._receive, host)
 
     def send(self, dest: str, message: Message) -> simpy.Event:
-        """Send ``message``; the event fires with ``True`` once delivered and (for commands)
-        acknowledged, or ``False`` when the retries are used up."""
-        ev = self.sim.event()
+        """Send ``message``; for a command the event fires with ``True`` once it is
+        acknowledged, or ``False`` when the retries are used up. For other messages
+        (fire and forget) it is an event that has already succeeded with ``True``,
+        shared by all such sends of this endpoint: ``yield`` it, do not add callbacks."""
         header = self.bus.send(self.path, dest, message)
         if not message.ACK:
-            ev.succeed(True)
-            return ev
+            if self._sent is None:
+                self._sent = self.sim.event().succeed(True)
+            return self._sent
+        ev = self.sim.event()
         pending = _Pending(dest, message, ev)
         self._pending[header.msg_id] = pending
         self._arm(header.msg_id, 0)

@@ -79,7 +79,7 @@ class Message:
         """Canonical bytes of the message."""
         doc = {"type": self.TYPE, "v": self.VERSION, "body": self.body()}
         try:
-            return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode()
+            return _ENCODER.encode(doc).encode()
         except ValueError as exc:
             raise MessageError(f"{self.TYPE}: cannot encode ({exc})") from None
 
@@ -90,11 +90,15 @@ class Message:
 
 M = TypeVar("M", bound=type[Message])
 
+#: The canonical serialisation: sorted keys, no spaces, UTF-8, no NaN or infinity.
+_DECODER = json.JSONDecoder()
+_ENCODER = json.JSONEncoder(sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=False)
+
 #: Message classes by ``TYPE``.
 MESSAGE_TYPES: dict[str, type[Message]] = {}
 Converter = Callable[[Any, str], Any]
-#: Per class: field name -> (converter from JSON data, required).
-_FIELDS: dict[type[Message], dict[str, tuple[Converter, bool]]] = {}
+#: Per class: field name -> (converter from JSON data, required, where for errors).
+_FIELDS: dict[type[Message], dict[str, tuple[Converter, bool, str]]] = {}
 #: Per class: (field name, "tuple" / "dict" / "") for encoding.
 _LAYOUT: dict[type[Message], list[tuple[str, str]]] = {}
 
@@ -111,6 +115,7 @@ def register_message(cls: M) -> M:
         f.name: (
             _converter(hints[f.name]),
             f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+            f"{cls.TYPE}.{f.name}",
         )
         for f in fields
     }
@@ -198,7 +203,7 @@ def decode(data: bytes | str) -> Message:
         MessageError: what is wrong with the payload.
     """
     try:
-        doc = json.loads(data)
+        doc = _DECODER.decode(data.decode() if isinstance(data, bytes) else data)
     except (ValueError, UnicodeDecodeError) as exc:
         raise MessageError(f"not a message: invalid JSON ({exc})") from None
     if not isinstance(doc, dict) or set(doc) != {"type", "v", "body"}:
@@ -216,12 +221,12 @@ def decode(data: bytes | str) -> Message:
         if key not in fields:
             raise MessageError(f"{kind}: unknown field {key!r} (expected: {', '.join(fields)})")
     kwargs: dict[str, Any] = {}
-    for name, (conv, required) in fields.items():
+    for name, (conv, required, where) in fields.items():
         if name not in body:
             if required:
                 raise MessageError(f"{kind}: missing field {name!r}")
             continue
-        kwargs[name] = conv(body[name], f"{kind}.{name}")
+        kwargs[name] = conv(body[name], where)
     return cls(**kwargs)
 
 

@@ -183,7 +183,10 @@ class PlantNetwork:
         self, src: str, dst: str, size_bytes: int, on_arrival: Callable[[], None], on_drop: Callable[[str], None]
     ) -> Transfer:
         """Send ``size_bytes`` from host ``src`` to host ``dst``; calls ``on_arrival()`` when it
-        arrives, or ``on_drop(link name)`` if a cut link had no room for it."""
+        arrives, or ``on_drop(link name)`` if a cut link had no room for it.
+
+        ``on_arrival`` is called as the only callback of a kernel event (the last hop's
+        timer), so it may act as the last thing of that event."""
         t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop)
         if not t.hops:
             timer = self.sim.timeout(0.0)

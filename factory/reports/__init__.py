@@ -11,7 +11,7 @@ from .kpis import (
     station_table,
     wip_integral_from_parts,
 )
-from .orders import SIGMA_SHIFT, order_kpis, quality_kpis, sigma_level
+from .orders import SIGMA_SHIFT, order_backlog, order_kpis, poisson_upper, quality_kpis, sigma_level
 
 __all__ = [
     "MESSAGE_COLUMNS",
@@ -21,7 +21,9 @@ __all__ = [
     "line_kpis",
     "message_kpis",
     "message_summary",
+    "order_backlog",
     "order_kpis",
+    "poisson_upper",
     "quality_kpis",
     "sigma_level",
     "station_table",

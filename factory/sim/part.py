@@ -17,6 +17,8 @@ class Part:
         created: creation time in seconds.
         entered: time it entered the system (left its source), or ``None``.
         defects: defects it carries (quality model); ``defective`` is ``defects > 0``.
+        defects_made: defects ever made in it, including the ones repaired since
+            (first-pass quality); grows only through :meth:`add_defects`.
         opportunities: opportunities for a defect so far (placements, joints), for DPMO.
         components: parts consumed into this one by assembly, if any.
         queued_at: time it entered the queue it is waiting in (statistics).
@@ -28,6 +30,7 @@ class Part:
         "components",
         "created",
         "defects",
+        "defects_made",
         "entered",
         "id",
         "opportunities",
@@ -43,10 +46,16 @@ class Part:
         self.created = created
         self.entered: float | None = None
         self.defects = 0
+        self.defects_made = 0
         self.opportunities = 0
         self.components: list[Part] | None = None
         self.queued_at = created
         self.attrs: dict[str, Any] | None = None
+
+    def add_defects(self, n: int) -> None:
+        """It gets ``n`` new defects (a bad placement, a bad joint, a bad component)."""
+        self.defects += n
+        self.defects_made += n
 
     @property
     def defective(self) -> bool:
@@ -55,7 +64,10 @@ class Part:
 
     @defective.setter
     def defective(self, value: bool) -> None:
-        self.defects = max(self.defects, 1) if value else 0
+        if value and self.defects == 0:
+            self.add_defects(1)
+        elif not value:
+            self.defects = 0
 
     def __repr__(self) -> str:
         return f"Part({self.id}, {self.type!r})"

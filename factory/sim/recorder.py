@@ -113,6 +113,7 @@ class PartRows:
     where: list[str] = field(default_factory=list)
     order: list[str] = field(default_factory=list)
     defects: list[int] = field(default_factory=list)
+    defects_made: list[int] = field(default_factory=list)
     opportunities: list[int] = field(default_factory=list)
 
     def add(
@@ -127,9 +128,11 @@ class PartRows:
         order: str = "",
         defects: int = 0,
         opportunities: int = 0,
+        defects_made: int = 0,
     ) -> None:
         self.order.append(order)
         self.defects.append(defects)
+        self.defects_made.append(defects_made)
         self.opportunities.append(opportunities)
         self.id.append(pid)
         self.type.append(ptype)
@@ -150,6 +153,7 @@ class PartRows:
             "where": self.where,
             "order": self.order,
             "defects": self.defects,
+            "defects_made": self.defects_made,
             "opportunities": self.opportunities,
         }
 
@@ -261,7 +265,17 @@ class Recorder:
             self.n_out += 1
         entered = part.entered if part.entered is not None else now
         self.parts.add(
-            part.id, part.type, part.origin, entered, now, fate, where, _order(part), part.defects, part.opportunities
+            part.id,
+            part.type,
+            part.origin,
+            entered,
+            now,
+            fate,
+            where,
+            _order(part),
+            part.defects,
+            part.opportunities,
+            part.defects_made,
         )
         self.log("exit" if fate == "out" else fate, where, part.id, info)
         for hook in self.leave_hooks:
@@ -364,5 +378,6 @@ class Recorder:
                 _order(part),
                 part.defects,
                 part.opportunities,
+                part.defects_made,
             )
         self._flush()
