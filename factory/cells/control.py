@@ -8,7 +8,8 @@ event that fires when it is ready (it may first need instructions over the bus,
 or a program from the machine files). Meanwhile the server is *starved* (it has
 no instructions); loading the program is *setup*. After the operation the
 device reports it (``completed``); inspection stations report their outcome
-(``inspected``). A station without a controller works on its own.
+(``inspected``); a device that scraps a part says so (``scrapped``). A station
+without a controller works on its own.
 
 ``cells`` defines this protocol and knows nothing of the bus: ``cim``
 implements it.
@@ -62,6 +63,9 @@ class DeviceController:
 
     def inspected(self, device: EquipmentNode, part: Part, outcome: str) -> None:
         """An inspection station judged ``part``: ``passed``, ``unrecognised``, ``detected``, ..."""
+
+    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+        """``device`` scrapped ``part`` (``reason``: ``not repairable``, ``failure:...``, ...)."""
 
 
 def begin_operation(device: EquipmentNode, server: Server, part: Part) -> Generator[simpy.Event, Any, Recipe | None]:

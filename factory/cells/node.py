@@ -278,6 +278,12 @@ class EquipmentNode(Node):
         setup = getattr(config, "setup", None)
         self._setup = setup.sampler(sim.stream(f"{self.path}/setup")) if setup is not None else None
 
+    def scrap(self, part: Part, reason: str) -> None:
+        """Remove ``part`` from the system as scrap, and tell the controller."""
+        super().scrap(part, reason)
+        if self.controller is not None:
+            self.controller.scrapped(self, part, reason)
+
     def make_server(self, index: int) -> Server:
         """Create server ``index`` (a hook for nodes with their own server class)."""
         return Server(self, index)

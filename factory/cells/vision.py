@@ -93,23 +93,30 @@ class Vision(EquipmentNode):
                 yield from begin_operation(self, server, part)
             log("start", server.path, part.id, "")
             ok = yield from server.work(part, self._process())
-            if self.controller is not None:
-                self.controller.completed(self, server, part, ok)
-            if ok:
-                outcome = self._judge(part.defective)
-                self.outcomes[outcome] += 1
-                log("inspect", server.path, part.id, outcome)
+            if not ok:
                 if self.controller is not None:
-                    self.controller.inspected(self, part, outcome)
-                if outcome in ("passed", "escaped"):
-                    assert self.router is not None
-                    yield from server.deliver(part, self.router(part))
-                    self.n_out += 1
-                elif self._reject is not None:
-                    yield from server.deliver(part, self._reject)
-                    self.n_out += 1
-                else:
-                    self.scrap(part, f"rejected:{outcome}")
+                    self.controller.completed(self, server, part, False)
+                server.part = None
+                continue
+            outcome = self._judge(part.defective)
+            kept = outcome in ("passed", "escaped") or self._reject is not None
+            if self.controller is not None and kept:
+                self.controller.completed(self, server, part, True)
+            self.outcomes[outcome] += 1
+            log("inspect", server.path, part.id, outcome)
+            if self.controller is not None:
+                self.controller.inspected(self, part, outcome)
+            if outcome in ("passed", "escaped"):
+                assert self.router is not None
+                yield from server.deliver(part, self.router(part))
+                self.n_out += 1
+            elif self._reject is not None:
+                yield from server.deliver(part, self._reject)
+                self.n_out += 1
+            else:
+                self.scrap(part, f"rejected:{outcome}")
+                if self.controller is not None:
+                    self.controller.completed(self, server, part, False)
             server.part = None
 
     def raw_stats(self) -> dict[str, Any]:

@@ -2,10 +2,12 @@
 
 On every work order the shop floor releases, an area controller sends each of
 its cells a dispatch with the operations of that cell's devices (from the
-process plan) and their programs for the order's variant. It collects the
-cells' reports and tells the shop floor (and the MES) when a work order has
-been through the whole area. Every ``status_every`` seconds it sends the line
-supervisor a status report with its counts.
+process plan) and their programs for the order's variant; the first of them in
+the process plan is asked to report the unit's start. It collects the cells'
+reports and tells the shop floor (and the MES) when a work order has started in
+the area (``operation-start``), has been through the whole area or was scrapped
+in it (``operation-complete``). Every ``status_every`` seconds it sends the
+line supervisor a status report with its counts.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pydantic import Field
 
 from ..config import Name, PositiveSeconds
 from ..network.bus import Delivery
-from ..network.messages import Dispatch, OperationComplete, StatusReport, WorkOrderRelease
+from ..network.messages import Dispatch, OperationComplete, OperationStart, StatusReport, WorkOrderRelease
 from ..sim.simulation import Simulation
 from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
 
@@ -59,7 +61,9 @@ class AreaController(Computer):
     def __init__(self, sim: Simulation, config: AreaControllerConfig, ctx: CimContext) -> None:
         super().__init__(sim, config, ctx)
         self.open: dict[str, set[str]] = {}  # work order -> cells not done yet
+        self.started: set[str] = set()  # open work orders that have started in the area
         self.n_released = 0
+        self.n_started = 0
         self.n_done = 0
         self.n_scrapped = 0
 
@@ -78,6 +82,15 @@ class AreaController(Computer):
                 programs.append(self.product.program(step.operation, variant))
         return tuple(ops), tuple(programs)
 
+    def _first_cell(self) -> str | None:
+        """The cell of the area that does the first operation of the process plan."""
+        for step in self.product.plan:
+            for cell in self.config.cells:
+                comp = self.ctx.computers.get(cell)
+                if comp is not None and step.device in comp.config.controls:
+                    return cell
+        return None
+
     def on_message(self, delivery: Delivery) -> None:
         msg = delivery.message
         if isinstance(msg, WorkOrderRelease):
@@ -85,6 +98,7 @@ class AreaController(Computer):
                 return
             self.n_released += 1
             waiting: set[str] = set()
+            first = self._first_cell()
             for cell in self.config.cells:
                 ops, programs = self._cell_ops(cell, msg.variant)
                 if not ops:
@@ -100,14 +114,27 @@ class AreaController(Computer):
                         variant=msg.variant,
                         serial=msg.serial,
                         order_id=msg.order_id,
+                        report_start=cell == first,
                     ),
                 )
             self.open[msg.work_order_id] = waiting
+        elif isinstance(msg, OperationStart) and msg.work_order_id in self.open:
+            if msg.work_order_id in self.started:
+                return
+            self.started.add(msg.work_order_id)
+            self.n_started += 1
+            start = OperationStart(
+                work_order_id=msg.work_order_id, device=self.path, operation=f"area:{self.name}", t_s=msg.t_s
+            )
+            self.send(self.config.reports_to, start)
+            if self.config.mes is not None:
+                self.send(self.config.mes, start)
         elif isinstance(msg, OperationComplete) and msg.work_order_id in self.open:
             waiting = self.open[msg.work_order_id]
             waiting.discard(msg.operation)
             if msg.result == "scrap" or not waiting:
                 del self.open[msg.work_order_id]
+                self.started.discard(msg.work_order_id)
                 if msg.result == "scrap":
                     self.n_scrapped += 1
                 else:
@@ -130,6 +157,8 @@ class AreaController(Computer):
             if self.up:
                 counts = {
                     "released": self.n_released,
+                    "started": self.n_started,
+                    "in_process": len(self.started),
                     "done": self.n_done,
                     "scrapped": self.n_scrapped,
                     "open": len(self.open),

@@ -14,8 +14,12 @@ production run". Here a cell controller
 * starts the AS/RS on a work order (when it controls one and the dispatch asks
   for the ``load`` operation);
 * counts production and reports each work order's passage through the cell to
-  its area controller, and what the cell's robots consumed, lot by lot, to the
-  MES;
+  its area controller (``operation-start`` when the dispatch asks for it — the
+  first cell of an area does —, ``operation-complete`` when the unit is done or
+  scrapped), and what the cell's robots consumed, lot by lot, to the MES;
+* reports every unit one of its devices scraps (a rework terminal, say, that
+  has no operations of its own in the process plan) as ``operation-complete``
+  with result ``scrap``;
 * asks the material computer for a refill when a feeder runs low.
 
 A crashed cell controller stops its devices; the dispatches it got are kept (on
@@ -45,6 +49,7 @@ from ..network.messages import (
     InventoryUpdate,
     MaterialRequest,
     OperationComplete,
+    OperationStart,
     ProgramDownload,
     ProgramRequest,
 )
@@ -82,6 +87,7 @@ class _Order:
     consumed: list[tuple[str, str, int, int]] = field(default_factory=list)
     done_ops: set[str] = field(default_factory=set)
     scrapped: bool = False
+    started: bool = False
 
 
 @register_computer_kind
@@ -209,7 +215,23 @@ class CellController(Computer):
         changeover = 0.0 if self.loaded.get(server.path) == program else prog.load
         self.loaded[server.path] = program
         items = self.product.items(op, order.dispatch.variant) if isinstance(device, Placer) else ()
+        self._started(order)
         return Recipe(program, changeover, items, order.dispatch.work_order_id)
+
+    def _started(self, order: _Order) -> None:
+        """The unit's first operation in the cell starts (or, for a unit the AS/RS has just made,
+        ends): report it when the dispatch asks for it."""
+        if order.started:
+            return
+        order.started = True
+        if order.dispatch.report_start and self.config.reports_to is not None:
+            start = OperationStart(
+                work_order_id=order.dispatch.work_order_id,
+                device=self.path,
+                operation=f"cell:{self.name}",
+                t_s=self.sim.now,
+            )
+            self.send(self.config.reports_to, start)
 
     def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
         op = self._ops.get(device.name)
@@ -219,6 +241,7 @@ class CellController(Computer):
         order = self.orders.get(str(wo))
         if order is None:
             return
+        self._started(order)
         consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
         if consumed is not None:
             order.consumed.extend(consumed.get(server.index, []))
@@ -228,6 +251,31 @@ class CellController(Computer):
         cell_ops = set(order.dispatch.operations)
         if order.done_ops >= cell_ops or not ok:
             self._unit_done(order, ok)
+
+    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+        wo = part.attrs.get("work_order") if part.attrs else None
+        if wo is None:
+            return
+        order = self.orders.get(str(wo))
+        if order is not None:
+            order.scrapped = True
+            op = self._ops.get(device.name)
+            if op is not None and op not in order.done_ops:
+                return  # in the middle of its operation: completed(ok=False) follows and reports it
+            self._unit_done(order, False)
+            return
+        self.n_scrapped += 1
+        if self.config.reports_to is not None:
+            self.send(
+                self.config.reports_to,
+                OperationComplete(
+                    work_order_id=str(wo),
+                    device=self.path,
+                    operation=f"cell:{self.name}",
+                    t_s=self.sim.now,
+                    result="scrap",
+                ),
+            )
 
     def _unit_done(self, order: _Order, ok: bool) -> None:
         d = order.dispatch

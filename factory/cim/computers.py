@@ -6,7 +6,13 @@ network ``area`` it sits in (none: on the backbone) and the devices it
 ``cim/<name>`` and talks to other computers only through it. A computer may
 **crash** (``crashes = { ttf = ..., ttr = ... }``): while it is down it hears
 nothing (messages to it are lost, so senders retry and give up), and the devices
-it controls stop (booked as down, failure mode ``controller:<name>``).
+it controls stop (booked as down, failure mode ``controller:<name>``). When it
+is back it sends its unacknowledged commands again and tells its *peers* (the
+computers it refers to in its configuration and the ones that refer to it) with
+a ``status-report`` of state ``restarted``; each peer then sends again the
+commands it had given up on for it and the reports it sent while it was down
+(:class:`~factory.network.endpoint.Endpoint`). So a crash delays the work, it
+does not lose it.
 
 New roles register with :func:`register_computer_kind`; the scenario schema picks
 them up.
@@ -27,7 +33,7 @@ from ..cells.server import Stop
 from ..config import Config, Count, Dist, Name, PositiveSeconds
 from ..network.bus import Bus, Delivery
 from ..network.endpoint import Endpoint
-from ..network.messages import Message
+from ..network.messages import Message, StatusReport
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
 from .machine_files import MachineFiles
@@ -75,6 +81,10 @@ class ComputerConfig(Config):
         if self.area is not None:
             refs.append((("area",), "area", self.area))
         return refs
+
+    def computer_refs(self) -> list[str]:
+        """Names of the computers this configuration refers to."""
+        return [name for _, kind, name in self.references() if kind == "computer"]
 
     def programs_needed(self, arriving: Mapping[str, set[str]]) -> list[tuple[str, str, tuple[str | int, ...]]]:
         """(device, part type, key path of the reason) for each program the machine files must have,
@@ -140,7 +150,18 @@ class Computer(DeviceController):
 
     def _deliver(self, delivery: Delivery) -> None:
         if self.up:
+            msg = delivery.message
+            if isinstance(msg, StatusReport) and msg.state == "restarted":
+                since = msg.since_s if msg.since_s is not None else msg.t_s
+                self.endpoint.resend(msg.source, since)
             self.on_message(delivery)
+
+    def peers(self) -> list[str]:
+        """Computers it refers to or that refer to it (names, sorted): the ones it tells
+        when it is back from a crash."""
+        mine = set(self.config.computer_refs())
+        theirs = {c.name for c in self.ctx.computers.values() if self.name in c.config.computer_refs()}
+        return sorted((mine | theirs) - {self.name})
 
     def on_message(self, delivery: Delivery) -> None:
         """A message for this computer arrived (only while it is up)."""
@@ -192,6 +213,10 @@ class Computer(DeviceController):
                 server.end_repair()
                 server.log_event("repair", stop.mode)
                 server.remove_stop(stop)
+        self.endpoint.resume()
+        announce = StatusReport(source=self.path, state="restarted", t_s=self.sim.now, since_s=since)
+        for peer in self.peers():
+            self.send(peer, announce)
         self.on_restart(since)
 
     def on_restart(self, down_since: float) -> None:
@@ -210,6 +235,8 @@ class Computer(DeviceController):
             "down_s": self.down_s,
             "retries": self.endpoint.n_retries,
             "given_up": self.endpoint.n_given_up,
+            "undelivered": self.endpoint.given_up,
+            "resent": self.endpoint.n_resent,
             "duplicates": self.endpoint.n_duplicates,
         }
 

@@ -30,7 +30,7 @@ from ..cells.node import EquipmentNode
 from ..cells.server import Server
 from ..config import Name
 from ..network.bus import Delivery
-from ..network.messages import QualityResult, StatusReport
+from ..network.messages import QualityResult
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
@@ -114,13 +114,6 @@ class HostComputer(Computer):
         if ok and device.name not in self._pickers:
             self._identified(part_ref(part), part.type)
 
-    def on_restart(self, down_since: float) -> None:
-        # What the vision computers reported while the host was down is lost: ask again.
-        for other in self.ctx.computers.values():
-            if getattr(other.config, "reports_to", None) == self.name:
-                report = StatusReport(source=self.path, state="restarted", t_s=self.sim.now, since_s=down_since)
-                self.send(other.name, report)
-
 
 class VisionComputerConfig(ComputerConfig):
     """A vision computer (`kind = "vision"`): reports each recognised part to a host."""
@@ -142,11 +135,6 @@ class VisionComputer(Computer):
     config_type = VisionComputerConfig
     config: VisionComputerConfig
 
-    def __init__(self, sim: Simulation, config: VisionComputerConfig, ctx: CimContext) -> None:
-        super().__init__(sim, config, ctx)
-        self.sent: list[QualityResult] = []
-        self.n_resent = 0
-
     def inspected(self, device: EquipmentNode, part: Part, outcome: str) -> None:
         recognised = outcome != "unrecognised"
         result = QualityResult(
@@ -157,15 +145,4 @@ class VisionComputer(Computer):
             t_s=self.sim.now,
             result=part.type if recognised else "",
         )
-        self.sent.append(result)
         self.send(self.config.reports_to, result)
-
-    def on_message(self, delivery: Delivery) -> None:
-        msg = delivery.message
-        host = f"cim/{self.config.reports_to}"
-        if isinstance(msg, StatusReport) and msg.state == "restarted" and msg.source == host:
-            since = msg.since_s if msg.since_s is not None else msg.t_s
-            for result in self.sent:
-                if result.t_s >= since:
-                    self.n_resent += 1
-                    self.send(self.config.reports_to, result)

@@ -4,7 +4,9 @@ The MES computer keeps what the shop floor needs to know and a user may want to
 query with any SQLite tool, in these tables:
 
 * ``work_orders`` — every released work order: order, serial number, variant,
-  when it was placed and released, its status and the last area it finished;
+  when it was placed, released and started (the pallet loaded), its status
+  (``released``, ``in-process``, ``shipped``, ``scrapped``) and the last area it
+  finished; a rebuilt order has one row per work order;
 * ``genealogy`` — for every unit (serial), the component lots that went into it
   and where, from the consumption reports of the cells: what the simulated
   operations actually consumed;
@@ -27,7 +29,14 @@ from typing import Any, Literal
 from pydantic import Field
 
 from ..network.bus import Delivery
-from ..network.messages import ConsumptionReport, InventoryUpdate, OperationComplete, QualityResult, WorkOrderRelease
+from ..network.messages import (
+    ConsumptionReport,
+    InventoryUpdate,
+    OperationComplete,
+    OperationStart,
+    QualityResult,
+    WorkOrderRelease,
+)
 from ..sim.simulation import Simulation
 from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
 
@@ -36,7 +45,7 @@ __all__ = ["MES_TABLES", "MesComputer", "MesConfig"]
 MES_TABLES = {
     "work_orders": (
         "work_order TEXT PRIMARY KEY, order_id TEXT, serial TEXT, variant TEXT, placed_s REAL, "
-        "released_s REAL, status TEXT, completed_s REAL, last_area TEXT"
+        "released_s REAL, started_s REAL, status TEXT, completed_s REAL, last_area TEXT"
     ),
     "genealogy": (
         "serial TEXT, work_order TEXT, part_number TEXT, lot TEXT, qty INTEGER, defects INTEGER, source TEXT, t_s REAL"
@@ -93,7 +102,7 @@ class MesComputer(Computer):
         if isinstance(msg, WorkOrderRelease):
             self.serials[msg.work_order_id] = msg.serial
             db.execute(
-                "INSERT OR IGNORE INTO work_orders VALUES (?, ?, ?, ?, ?, ?, 'released', NULL, NULL)",
+                "INSERT OR IGNORE INTO work_orders VALUES (?, ?, ?, ?, ?, ?, NULL, 'released', NULL, NULL)",
                 (msg.work_order_id, msg.order_id, msg.serial, msg.variant, msg.placed_s, msg.released_s),
             )
         elif isinstance(msg, ConsumptionReport):
@@ -125,6 +134,12 @@ class MesComputer(Computer):
                     msg.result,
                     msg.t_s,
                 ),
+            )
+        elif isinstance(msg, OperationStart) and msg.operation.startswith("area:"):
+            db.execute(
+                "UPDATE work_orders SET status = 'in-process', started_s = ? "
+                "WHERE work_order = ? AND started_s IS NULL",
+                (msg.t_s, msg.work_order_id),
             )
         elif isinstance(msg, OperationComplete) and msg.operation.startswith("area:"):
             area = msg.operation.removeprefix("area:")

@@ -6,7 +6,9 @@
 * **Shop-floor control** (MRP) turns each order into a work order with a serial
   number, and after its release time releases it to the area controllers. It
   keeps the orders, updates their work orders from the areas' production
-  reports, and knows when each was shipped.
+  reports (started, shipped), and knows when each was shipped. When an order's
+  unit is scrapped it is rebuilt: a new work order and serial number for the
+  same order, released at once.
 * The **program server** (the machine files) answers program requests with
   the program's image.
 * The **material computer** sends a material handler with a full reel or
@@ -34,6 +36,8 @@ from ..network.messages import (
     InventoryUpdate,
     MaterialRequest,
     OperationComplete,
+    OperationStart,
+    ProductionPerformance,
     ProgramDownload,
     ProgramRequest,
     QualityResult,
@@ -136,8 +140,10 @@ class OrderRecord:
     work_order: str = ""
     serial: str = ""
     released_s: float = math.nan
+    started_s: float = math.nan
     completed_s: float = math.nan
     status: str = "received"
+    rebuilds: int = 0
 
 
 class ShopFloorConfig(ComputerConfig):
@@ -153,11 +159,15 @@ class ShopFloorConfig(ComputerConfig):
     final_area: Name | None = Field(None, description="Area whose completion means shipped (default: the last one).")
     mes: Name | None = Field(None, description="The MES computer that gets a copy of every release.")
     serial_prefix: str = Field("S", description="Prefix of serial numbers.")
+    planning: Name | None = Field(
+        None, description="Production planning: gets a production-performance report every `report_every`."
+    )
+    report_every: PositiveSeconds = Field(3600.0, description="Period of the reports to planning, seconds.")
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
         refs = super().references()
         refs += [(("areas", i), "computer", a) for i, a in enumerate(self.areas)]
-        return refs + _ref("mes", self.mes) + _ref("final_area", self.final_area)
+        return refs + _ref("mes", self.mes) + _ref("final_area", self.final_area) + _ref("planning", self.planning)
 
 
 @register_computer_kind
@@ -172,43 +182,84 @@ class ShopFloorComputer(Computer):
         super().__init__(sim, config, ctx)
         self.orders: dict[str, OrderRecord] = {}
         self.by_wo: dict[str, OrderRecord] = {}
-        self._release = config.release.sampler(sim.stream(f"{self.path}/release"))
+        self._release_delay = config.release.sampler(sim.stream(f"{self.path}/release"))
+        self.n_work_orders = 0
+        self.n_rebuilds = 0
+        self.n_shipped = 0
+        self.n_scrapped = 0
         self._final = config.final_area or (config.areas[-1] if config.areas else "")
+
+    def start(self) -> None:
+        super().start()
+        if self.config.planning is not None:
+            self.sim.process(self._reports(self.config.planning))
+
+    def _reports(self, planning: str) -> Generator[simpy.Event, Any, None]:
+        last_shipped, last_scrapped, t0 = 0, 0, self.sim.now
+        while True:
+            yield self.sim.timeout(self.config.report_every)
+            if self.up:
+                report = ProductionPerformance(
+                    source=self.path,
+                    period_start_s=t0,
+                    period_end_s=self.sim.now,
+                    produced=self.n_shipped - last_shipped,
+                    scrapped=self.n_scrapped - last_scrapped,
+                )
+                self.send(planning, report)
+                last_shipped, last_scrapped, t0 = self.n_shipped, self.n_scrapped, self.sim.now
 
     def on_message(self, delivery: Delivery) -> None:
         msg = delivery.message
         if isinstance(msg, CustomerOrder):
             if msg.order_id in self.orders:
                 return
-            n = len(self.orders) + 1
-            rec = OrderRecord(
-                msg.order_id,
-                msg.variant,
-                msg.placed_s,
-                msg.due_s,
-                self.sim.now,
-                f"WO-{n:06d}",
-                f"{self.config.serial_prefix}{n:06d}",
-            )
+            rec = OrderRecord(msg.order_id, msg.variant, msg.placed_s, msg.due_s, self.sim.now)
+            self._new_work_order(rec)
             self.orders[msg.order_id] = rec
-            self.by_wo[rec.work_order] = rec
             self.sim.process(self._release_later(rec))
+        elif isinstance(msg, OperationStart):
+            started = self.by_wo.get(msg.work_order_id)
+            if started is not None and started.work_order == msg.work_order_id and math.isnan(started.started_s):
+                started.started_s = msg.t_s
+                started.status = "in-process"
         elif isinstance(msg, OperationComplete):
             done = self.by_wo.get(msg.work_order_id)
-            if done is None:
-                return
+            if done is None or done.work_order != msg.work_order_id:
+                return  # an earlier work order of a rebuilt order
             rec = done
             if msg.result == "scrap":
-                rec.status = "scrapped"
-                rec.completed_s = msg.t_s
+                self.n_scrapped += 1
+                self._rebuild(rec)
             elif msg.operation == f"area:{self._final}":
+                self.n_shipped += 1
                 rec.status = "shipped"
                 rec.completed_s = msg.t_s
             elif rec.status == "released":
                 rec.status = "in-process"
 
+    def _new_work_order(self, rec: OrderRecord) -> None:
+        """Give ``rec`` its next work order and serial number."""
+        self.n_work_orders += 1
+        n = self.n_work_orders
+        rec.work_order = f"WO-{n:06d}"
+        rec.serial = f"{self.config.serial_prefix}{n:06d}"
+        self.by_wo[rec.work_order] = rec
+
+    def _rebuild(self, rec: OrderRecord) -> None:
+        """The order's unit was scrapped: release a new work order for it at once."""
+        rec.rebuilds += 1
+        self.n_rebuilds += 1
+        self.sim.recorder.log("rebuild", self.path, -1, f"{rec.order_id} {rec.work_order}")
+        self._new_work_order(rec)
+        rec.started_s = math.nan
+        self._release(rec)
+
     def _release_later(self, rec: OrderRecord) -> Generator[simpy.Event, Any, None]:
-        yield self.sim.timeout(self._release())
+        yield self.sim.timeout(self._release_delay())
+        self._release(rec)
+
+    def _release(self, rec: OrderRecord) -> None:
         rec.released_s = self.sim.now
         rec.status = "released"
         release = WorkOrderRelease(
@@ -237,8 +288,10 @@ class ShopFloorComputer(Computer):
                 "due_s": r.due_s,
                 "received_s": r.received_s,
                 "released_s": r.released_s,
+                "started_s": r.started_s,
                 "reported_s": r.completed_s,
                 "status": r.status,
+                "rebuilds": r.rebuilds,
             }
             for r in self.orders.values()
         ]
@@ -364,17 +417,29 @@ class QualityComputer(Computer):
     def __init__(self, sim: Simulation, config: QualityConfig, ctx: CimContext) -> None:
         super().__init__(sim, config, ctx)
         self.results: dict[tuple[str, bool], int] = {}
+        #: Per reporting computer (pretest stations): [components passed, components rejected].
+        self.components: dict[str, list[int]] = {}
 
     def on_message(self, delivery: Delivery) -> None:
         msg = delivery.message
         if isinstance(msg, QualityResult):
             key = (msg.station, msg.passed)
             self.results[key] = self.results.get(key, 0) + 1
+        elif isinstance(msg, ProductionPerformance):
+            counts = self.components.setdefault(msg.source, [0, 0])
+            counts[0] += msg.produced
+            counts[1] += msg.scrapped
 
     def stats(self) -> dict[str, Any]:
         passed = sum(n for (_, ok), n in self.results.items() if ok)
         failed = sum(n for (_, ok), n in self.results.items() if not ok)
-        return {**super().stats(), "results_passed": passed, "results_failed": failed}
+        return {
+            **super().stats(),
+            "results_passed": passed,
+            "results_failed": failed,
+            "components_passed": sum(c[0] for c in self.components.values()),
+            "components_rejected": sum(c[1] for c in self.components.values()),
+        }
 
 
 class ListenerConfig(ComputerConfig):

@@ -7,10 +7,22 @@ next ``attempt``), up to ``retries`` times, then gives up: the event returned by
 :meth:`Endpoint.send` fires with ``False`` and a ``give-up`` event is logged.
 A receiver hands each command to its controller once, however many copies
 arrive, and acknowledges every copy (the first ack may have been lost).
+
+Nothing is lost to a crash of the receiver: the endpoint keeps the commands it
+gave up on, and a journal of the other messages it sent in the last
+``journal_s`` seconds. When a destination says it is back from a crash (down
+since ``since_s``), :meth:`Endpoint.resend` sends it again the commands given up
+on and the journaled messages sent from ``since_s - JOURNAL_GRACE_S`` on (the
+grace covers messages in flight when it went down), all with their own
+``msg_id``, so a copy the receiver did get is dropped as a duplicate. While the
+endpoint itself is down (``alive`` false) its timers do nothing;
+:meth:`Endpoint.resume` sends every command still unacknowledged again when it
+is back. Messages dropped by a cut link are retried only if they are commands.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,7 +31,10 @@ import simpy
 from .bus import Bus, Delivery
 from .messages import Ack, Message
 
-__all__ = ["Endpoint"]
+__all__ = ["JOURNAL_GRACE_S", "Endpoint"]
+
+#: How far before a destination's crash the journal is replayed to it, seconds.
+JOURNAL_GRACE_S = 5.0
 
 
 @dataclass
@@ -27,7 +42,8 @@ class _Pending:
     dest: str
     message: Message
     event: simpy.Event
-    attempt: int = 0
+    attempt: int = 0  # of the last transmission (numbers every copy sent)
+    tries: int = 0  # retries in this round (resend and resume start a new round)
 
 
 class Endpoint:
@@ -42,6 +58,7 @@ class Endpoint:
         host: str | None = None,
         ack_timeout_s: float = 0.5,
         retries: int = 3,
+        journal_s: float = 3600.0,
     ) -> None:
         if ack_timeout_s <= 0:
             raise ValueError(f"{path}: ack_timeout_s must be > 0")
@@ -52,10 +69,15 @@ class Endpoint:
         self.ack_timeout_s = ack_timeout_s
         self.retries = retries
         self._pending: dict[int, _Pending] = {}
+        self._given_up: dict[int, _Pending] = {}
+        self.journal_s = journal_s
+        #: Per destination: (sent at s, msg_id, message) of the messages that are not commands.
+        self._journal: dict[str, deque[tuple[float, int, Message]]] = {}
         self._seen: set[tuple[str, int]] = set()
         self.n_duplicates = 0
         self.n_retries = 0
         self.n_given_up = 0
+        self.n_resent = 0
         #: Whether the controller behind this endpoint is running (a crashed one hears nothing).
         self.alive = True
         self._sent: simpy.Event | None = None
@@ -68,6 +90,14 @@ class Endpoint:
         shared by all such sends of this endpoint: ``yield`` it, do not add callbacks."""
         header = self.bus.send(self.path, dest, message)
         if not message.ACK:
+            journal = self._journal.get(dest)
+            if journal is None:
+                journal = self._journal[dest] = deque()
+            now = header.sent_s
+            journal.append((now, header.msg_id, message))
+            horizon = now - self.journal_s
+            while journal[0][0] < horizon:
+                journal.popleft()
             if self._sent is None:
                 self._sent = self.sim.event().succeed(True)
             return self._sent
@@ -87,16 +117,59 @@ class Endpoint:
             return  # acknowledged, or a newer attempt is under way
         if not self.alive:
             return
-        if attempt >= self.retries:
+        if pending.tries >= self.retries:
             del self._pending[msg_id]
+            self._given_up[msg_id] = pending
             self.n_given_up += 1
             self.sim.recorder.log("give-up", self.path, -1, f"{pending.message.TYPE}#{msg_id}>{pending.dest}")
-            pending.event.succeed(False)
+            if not pending.event.triggered:
+                pending.event.succeed(False)
             return
-        pending.attempt += 1
+        pending.tries += 1
         self.n_retries += 1
+        self._transmit(msg_id, pending)
+
+    def _transmit(self, msg_id: int, pending: _Pending) -> None:
+        """Send another copy of a command (the next attempt) and wait for its ack."""
+        pending.attempt += 1
         self.bus.send(self.path, pending.dest, pending.message, msg_id=msg_id, attempt=pending.attempt)
         self._arm(msg_id, pending.attempt)
+
+    @property
+    def given_up(self) -> int:
+        """Commands given up on and not sent again since."""
+        return len(self._given_up)
+
+    def resend(self, dest: str, since_s: float) -> int:
+        """``dest`` is back from a crash (down since ``since_s``): send it again the commands
+        given up on (with a fresh round of retries) and the journaled messages sent since
+        ``since_s - JOURNAL_GRACE_S``; returns how many."""
+        again = [(i, p) for i, p in self._given_up.items() if p.dest == dest]
+        for msg_id, pending in again:
+            del self._given_up[msg_id]
+            pending.tries = 0
+            self._pending[msg_id] = pending
+            self._transmit(msg_id, pending)
+        start = since_s - JOURNAL_GRACE_S
+        replay = [(i, m) for t, i, m in self._journal.get(dest, ()) if t >= start]
+        for msg_id, message in replay:
+            self.bus.send(self.path, dest, message, msg_id=msg_id, attempt=1)
+        n = len(again) + len(replay)
+        if n:
+            self.n_resent += n
+            self.sim.recorder.log("resend", self.path, -1, f"{n}>{dest}")
+        return n
+
+    def resume(self) -> int:
+        """Back after being down: send every command not acknowledged yet again (those
+        whose timers ran out while it was down, and those given up on); returns how many."""
+        for msg_id, pending in self._given_up.items():
+            self._pending[msg_id] = pending
+        self._given_up.clear()
+        for msg_id, pending in sorted(self._pending.items()):
+            pending.tries = 0
+            self._transmit(msg_id, pending)
+        return len(self._pending)
 
     def _receive(self, delivery: Delivery) -> None:
         if not self.alive:
@@ -104,8 +177,10 @@ class Endpoint:
         msg = delivery.message
         header = delivery.header
         if isinstance(msg, Ack):
-            pending = self._pending.pop(msg.of_id, None)
-            if pending is not None and msg.of_source == self.path:
+            if msg.of_source != self.path:
+                return
+            pending = self._pending.pop(msg.of_id, None) or self._given_up.pop(msg.of_id, None)
+            if pending is not None and not pending.event.triggered:
                 pending.event.succeed(msg.status == "ok")
             return
         if msg.ACK:

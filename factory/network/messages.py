@@ -276,6 +276,8 @@ class Dispatch(Message):
     variant: str = ""
     serial: str = ""
     order_id: str = ""
+    #: Whether the cell reports the unit's start (``operation-start``): the area's first cell does.
+    report_start: bool = False
 
 
 @register_message

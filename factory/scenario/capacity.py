@@ -13,7 +13,9 @@ plan, from the product data:
 * a **conveyor**: one pitch time (``pitch_m / speed_m_per_s``) per unit;
 * the **AS/RS**: its ``load`` time;
 * a **pretest station**: its ``test`` time for every key component a unit needs
-  from it, over the share of components that pass.
+  from it, over the share of components that pass (good ones not falsely
+  rejected, plus defective ones missed: ``(1 - q)(1 - false_reject) + q miss``
+  for a supplier defect rate ``q``).
 
 Each is divided by its availability (``MTTF / (MTTF + MTTR)`` of its failure
 modes). The station needing the most time per unit is the bottleneck; the line's
@@ -95,14 +97,18 @@ def capacity_table(scn: Scenario) -> list[dict[str, Any]]:
         elif kind == "pretest":
             if product is None:
                 continue
-            parts = {s.part for s in cfg.supplies}  # type: ignore[attr-defined]
-            need = sum(
-                p * sum(q for pn, q in product.items(st.operation, v) if pn in parts)
-                for v, p in mix.items()
-                for st in product.plan
-            )
-            passing = 1.0 - cfg.false_reject  # type: ignore[attr-defined]
-            per_unit = need * cfg.test.mean / passing  # type: ignore[attr-defined]
+            bom_ppm = {b.part_number: b.supplier_ppm for b in product.bom}
+            per_unit = 0.0
+            for supply in cfg.supplies:  # type: ignore[attr-defined]
+                need = sum(
+                    p * sum(q for pn, q in product.items(st.operation, v) if pn == supply.part)
+                    for v, p in mix.items()
+                    for st in product.plan
+                )
+                ppm = supply.supplier_ppm if supply.supplier_ppm is not None else bom_ppm.get(supply.part, 0.0)
+                bad = ppm / 1e6
+                passing = (1.0 - bad) * (1.0 - cfg.false_reject) + bad * cfg.miss  # type: ignore[attr-defined]
+                per_unit += need * cfg.test.mean / passing  # type: ignore[attr-defined]
         else:
             continue
         avail = _availability(cfg)

@@ -37,6 +37,7 @@ from ..cim.machine_files import ProgramConfig
 from ..config import Config, DocType
 from ..network.topology import AreaConfig, LinkConfig, NetworkConfig, OutageConfig
 from ..sim.distributions import Distribution
+from .product import ProductConfig
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
 
 __all__ = ["BEGIN", "END", "render_reference", "update_file"]
@@ -163,6 +164,12 @@ def render_reference() -> str:
     for kind in sorted(COMPUTER_KINDS):
         lines += _table(COMPUTER_KINDS[kind].config_type, f"`[[computers]]` kind `{kind}`")
     lines += _table(ProgramConfig, "`[[programs]]`")
+    lines += _table(
+        ProductConfig,
+        "`[product]`",
+        "The product data files (bill of materials, options, process plan, machine files); "
+        "their columns are described in docs/bandit.md.",
+    )
     lines += ["## Sub-tables", ""]
     for model in SUBTABLES:
         lines += _table(model, model.doc_title)
