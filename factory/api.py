@@ -41,6 +41,7 @@ import pandas as pd
 
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
+from .cells.feeders import FEEDER_COLUMNS
 from .reports.kpis import MESSAGE_COLUMNS, line_kpis, message_kpis, message_summary, station_table
 from .reports.orders import order_backlog, order_kpis, quality_kpis
 from .scenario.build import Model, build
@@ -117,6 +118,7 @@ class RunResult:
     model: dict[str, Any] = field(default_factory=dict)
     mes_path: str | None = None
     computers: pd.DataFrame = field(default_factory=pd.DataFrame)
+    feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
 
@@ -151,9 +153,10 @@ class RunResult:
 
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
         """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
-        parts.parquet, components.parquet, messages.parquet and computers.csv into
-        ``out_dir``. Each file is written atomically and summary.json last, so a
-        folder with summary.json is complete."""
+        parts.parquet, components.parquet, messages.parquet, computers.csv,
+        feeders.csv, orders.csv, capacity.csv (and mes.sqlite) into ``out_dir``.
+        Each file is written atomically and summary.json last, so a folder with
+        summary.json is complete."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_with(out / "stations.csv", lambda p: self.stations.to_csv(p, float_format="%.10g"))
@@ -171,6 +174,7 @@ class RunResult:
                 os.unlink(src)
             self.mes_path = str(out / "mes.sqlite")
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
+        write_with(out / "feeders.csv", lambda p: self.feeders.to_csv(p, index=False))
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
 
@@ -249,10 +253,14 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         wip_start=rec.wip_at_warmup if warmup_s > 0 else 0,
         wip_end=len(rec.live),
     )
-    messages = pd.DataFrame(model.bus.table() if model.bus else [], columns=list(MESSAGE_COLUMNS))
+    messages = pd.DataFrame(model.bus.columns() if model.bus else {}, columns=list(MESSAGE_COLUMNS))
     messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
     kpis.update(message_kpis(messages, warmup_s, until_s))
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
+    feeders = pd.DataFrame(
+        [f.stats() for n in model.nodes.values() for f in getattr(n, "feeders", {}).values()],
+        columns=list(FEEDER_COLUMNS),
+    )
     orders = pd.DataFrame([row for c in model.computers.values() for row in getattr(c, "table", list)()])
     kpis.update(quality_kpis(parts, warmup_s, until_s))
     if not orders.empty:
@@ -319,6 +327,7 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         messages=messages,
         components=components,
         computers=computers,
+        feeders=feeders,
         orders=orders,
         capacity=capacity,
         model=_model_block(model, scn),

@@ -5,7 +5,9 @@ by one as part entities but counted, by supplier **lot**, in the feeders that
 present them (the genealogy records which lot went into which unit). A feeder
 holds up to ``capacity`` units. When it falls to ``reorder_at`` it asks for a
 refill (a reel change, a full magazine); the refill takes ``refill`` seconds,
-after which the feeder is full again with units of the next lot. A device whose
+after which the feeder is full again with units of the next lot; what was left
+of the old lot goes back to stores (``returned``, a components row with fate
+``returned``). A device whose
 controller implements ``request_material`` has its refills arranged by the
 control system instead (see :mod:`factory.cim`).
 
@@ -32,7 +34,7 @@ from ..sim.simulation import Simulation
 if TYPE_CHECKING:
     from .node import EquipmentNode
 
-__all__ = ["Feeder", "FeederConfig", "Take"]
+__all__ = ["FEEDER_COLUMNS", "Feeder", "FeederConfig", "Take"]
 
 
 class FeederConfig(Config):
@@ -67,6 +69,22 @@ class FeederConfig(Config):
         return self
 
 
+#: Columns of the feeders table (:meth:`Feeder.stats`).
+FEEDER_COLUMNS = (
+    "feeder",
+    "device",
+    "part_number",
+    "presentation",
+    "pretested",
+    "capacity",
+    "lots",
+    "refills",
+    "received",
+    "taken",
+    "returned",
+    "level",
+)
+
 #: What a take returns: (lot, units, defective units) per lot.
 Take = list[tuple[str, int, int]]
 
@@ -90,7 +108,12 @@ class Feeder:
         self.count = 0 if config.pretested else start
         self.refilling = False
         self.n_refills = 0
+        #: Units taken (placed, or handed to a pretest), since the start of the run.
         self.n_taken = 0
+        #: Units put in: the initial fill, the refills (or, pretested, the units a pretest added).
+        self.n_received = self.count
+        #: Units of old lots sent back to stores at a refill.
+        self.n_returned = 0
         self._available: simpy.Event | None = None
         self._space: simpy.Event | None = None
 
@@ -162,8 +185,13 @@ class Feeder:
         self.refilled()
 
     def refilled(self) -> None:
-        """A full reel or magazine of the next lot is in (called by whoever brought it)."""
+        """A full reel or magazine of the next lot is in (called by whoever brought it); what
+        is left of the old lot goes back to stores."""
+        if self.count:
+            self.n_returned += self.count
+            self.sim.recorder.component(self.part, self.lot, self.count, 0, "returned", -1, self.path)
         self.count = self.capacity
+        self.n_received += self.capacity
         self.lot = self._next_lot()
         self.refilling = False
         self.n_refills += 1
@@ -171,6 +199,23 @@ class Feeder:
         self._notify()
 
     # -- pretested feeders ---------------------------------------------------
+    def stats(self) -> dict[str, Any]:
+        """A row of the feeders table: the feeder's material balance (units)."""
+        return {
+            "feeder": self.path,
+            "device": self.device.name,
+            "part_number": self.part,
+            "presentation": self.config.presentation,
+            "pretested": self.config.pretested,
+            "capacity": self.capacity,
+            "lots": self.lot_no,
+            "refills": self.n_refills,
+            "received": self.n_received,
+            "taken": self.n_taken,
+            "returned": self.n_returned,
+            "level": self.level,
+        }
+
     def has_space(self) -> bool:
         return len(self.units) < self.capacity
 
@@ -187,4 +232,5 @@ class Feeder:
     def put(self, lot: str, defective: bool) -> None:
         """A pretest station adds one unit (call only when :meth:`has_space`)."""
         self.units.append((lot, defective))
+        self.n_received += 1
         self._notify()

@@ -122,12 +122,13 @@ class Placer(EquipmentNode):
                         yield from server.wait_for(feeder.available, lambda _: None, State.STARVED)
                         continue
                     k = sum(n for _, n, _ in got)
-                    ok = yield from server.work(part, sum(self._cycle() for _ in range(k)))
-                    bad_place = int(self._quality_rng.binomial(k, self._p_place)) if self._p_place > 0 else 0
+                    # what the robot took is the unit's from now on (the genealogy counts it)
                     for lot, n, bad in got:
                         rec.component(pn, lot, n, bad, "placed", part.id, self.path)
                         consumed.append((pn, lot, n, bad))
                         part.add_defects(bad)
+                    ok = yield from server.work(part, sum(self._cycle() for _ in range(k)))
+                    bad_place = int(self._quality_rng.binomial(k, self._p_place)) if self._p_place > 0 else 0
                     part.add_defects(bad_place)
                     part.opportunities += k
                     self.n_placed += k

@@ -99,6 +99,8 @@ class Pretest(EquipmentNode):
         self._test = config.test.sampler(sim.stream(f"{self.path}/test"))
         self._judge = sim.stream(f"{self.path}/judge")
         self.outcomes = {"passed": 0, "detected": 0, "escaped": 0, "false_reject": 0}
+        #: Components taken from a supply and under test now.
+        self.in_test = 0
 
     def connect(self, nodes: Mapping[str, Node]) -> None:
         super().connect(nodes)
@@ -126,7 +128,9 @@ class Pretest(EquipmentNode):
                 continue
             part = min(ready, key=lambda p: (self.targets[p].level, p))
             (lot, _, bad), *_ = self.feeders[part].take(1)
+            self.in_test += 1
             yield from server.work(None, self._test())
+            self.in_test -= 1
             u = self._judge.random()
             if bad:
                 outcome = "escaped" if u < cfg.miss else "detected"
@@ -143,6 +147,7 @@ class Pretest(EquipmentNode):
         row = super().raw_stats()
         for k, v in self.outcomes.items():
             row[f"pretest_{k}"] = v
+        row["pretest_in_test"] = self.in_test
         return row
 
     def reset(self, now: float) -> None:

@@ -129,6 +129,19 @@ class AreaController(Computer):
             self.send(self.config.reports_to, start)
             if self.config.mes is not None:
                 self.send(self.config.mes, start)
+        elif isinstance(msg, OperationComplete) and msg.result == "scrap" and msg.work_order_id not in self.open:
+            # scrapped after it was through the area (at an inspection's rework station): pass it on
+            report = OperationComplete(
+                work_order_id=msg.work_order_id,
+                device=self.path,
+                operation=f"area:{self.name}",
+                t_s=self.sim.now,
+                result="scrap",
+            )
+            self.n_scrapped += 1
+            self.send(self.config.reports_to, report)
+            if self.config.mes is not None:
+                self.send(self.config.mes, report)
         elif isinstance(msg, OperationComplete) and msg.work_order_id in self.open:
             waiting = self.open[msg.work_order_id]
             waiting.discard(msg.operation)

@@ -21,22 +21,23 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import simpy
 
 from ..sim.simulation import Simulation
-from .messages import Message, decode
+from .messages import Message, decode, shareable
 from .topology import PlantNetwork
 
 __all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord"]
 
 #: Bytes of framing counted on top of a message's encoding (addresses, sequence, checksum).
 HEADER_BYTES = 64
+#: Decoded payloads kept for other receivers of the same bytes.
+_DECODE_CACHE = 256
 
 
-@dataclass(frozen=True)
-class Header:
+class Header(NamedTuple):
     """What travels with every message besides its body."""
 
     source: str
@@ -49,8 +50,7 @@ class Header:
     key: str
 
 
-@dataclass(frozen=True)
-class Delivery:
+class Delivery(NamedTuple):
     """A message as its receiver gets it."""
 
     header: Header
@@ -61,7 +61,7 @@ class Delivery:
 Handler = Callable[[Delivery], None]
 
 
-@dataclass
+@dataclass(slots=True)
 class MessageRecord:
     """The fate of one transmission (a row of the messages table)."""
 
@@ -98,6 +98,9 @@ class Bus:
         self._seq: dict[str, int] = {}
         self._pending: dict[float, list[tuple[Header, bytes]]] = {}
         self._armed: set[float] = set()
+        #: Recently decoded payloads (a message sent to several receivers is decoded once;
+        #: decoding is a pure function of the bytes, so this changes nothing else).
+        self._decoded: dict[bytes, Message] = {}
 
     # -- endpoints -----------------------------------------------------------
     def attach(self, path: str, handler: Handler, host: str | None = None) -> None:
@@ -189,12 +192,37 @@ class Bus:
         if len(due) > 1:
             due.sort(key=lambda hp: (hp[0].source, hp[0].seq))
         log = self.sim.recorder.log
+        cache = self._decoded
         for header, payload in due:
-            message = decode(payload)
+            message = cache.get(payload)
+            if message is None:
+                message = decode(payload)
+                if shareable(type(message)):
+                    if len(cache) >= _DECODE_CACHE:
+                        cache.clear()
+                    cache[payload] = message
             log("deliver", header.dest, -1, f"{header.type} {header.source}#{header.seq}")
             self.handlers[header.dest](Delivery(header, message, now))
 
     # -- results -------------------------------------------------------------
+    def columns(self) -> dict[str, list[Any]]:
+        """The messages table as columns (the rows of :meth:`table`, column by column)."""
+        recs = self.records
+        return {
+            "seq": [r.seq for r in recs],
+            "msg_id": [r.msg_id for r in recs],
+            "attempt": [r.attempt for r in recs],
+            "source": [r.source for r in recs],
+            "dest": [r.dest for r in recs],
+            "type": [r.type for r in recs],
+            "size_bytes": [r.size_bytes for r in recs],
+            "sent_s": [r.sent_s for r in recs],
+            "delivered_s": [r.delivered_s for r in recs],
+            "latency_s": [r.delivered_s - r.sent_s for r in recs],
+            "status": [r.status for r in recs],
+            "link": [r.link for r in recs],
+        }
+
     def table(self) -> list[dict[str, Any]]:
         """One row per transmission (see docs/results.md, messages)."""
         return [

@@ -51,6 +51,7 @@ __all__ = [
     "WorkOrderRelease",
     "decode",
     "register_message",
+    "shareable",
 ]
 
 
@@ -76,12 +77,24 @@ class Message:
         return out
 
     def encode(self) -> bytes:
-        """Canonical bytes of the message."""
+        """Canonical bytes of the message.
+
+        A message is a value: once made it does not change, so its bytes are
+        worked out once (a message sent to several receivers is encoded once).
+        Types with a ``dict`` field are encoded every time, since a dict can be
+        changed in place.
+        """
+        wire: bytes | None = self.__dict__.get("_wire")
+        if wire is not None:
+            return wire
         doc = {"type": self.TYPE, "v": self.VERSION, "body": self.body()}
         try:
-            return _ENCODER.encode(doc).encode()
+            wire = _ENCODER.encode(doc).encode()
         except ValueError as exc:
             raise MessageError(f"{self.TYPE}: cannot encode ({exc})") from None
+        if type(self) not in _MUTABLE:
+            object.__setattr__(self, "_wire", wire)
+        return wire
 
     def payload_size(self) -> int:
         """Bytes on the wire beyond the encoded message (a program's image, say)."""
@@ -101,6 +114,10 @@ Converter = Callable[[Any, str], Any]
 _FIELDS: dict[type[Message], dict[str, tuple[Converter, bool, str]]] = {}
 #: Per class: (field name, "tuple" / "dict" / "") for encoding.
 _LAYOUT: dict[type[Message], list[tuple[str, str]]] = {}
+#: Per class: (field name, function giving its default) for the fields that have one.
+_DEFAULTS: dict[type[Message], list[tuple[str, Callable[[], Any]]]] = {}
+#: Classes with a field that can change in place (a dict): never cached.
+_MUTABLE: set[type[Message]] = set()
 
 
 def register_message(cls: M) -> M:
@@ -123,8 +140,29 @@ def register_message(cls: M) -> M:
         (f.name, "tuple" if get_origin(hints[f.name]) is tuple else "dict" if get_origin(hints[f.name]) is dict else "")
         for f in fields
     ]
+    defaults: list[tuple[str, Callable[[], Any]]] = []
+    for f in fields:
+        if f.default is not dataclasses.MISSING:
+            defaults.append((f.name, _constant(f.default)))
+        elif f.default_factory is not dataclasses.MISSING:
+            defaults.append((f.name, f.default_factory))
+    _DEFAULTS[cls] = defaults
+    if "__post_init__" in vars(cls):
+        raise TypeError(f"{cls.__name__}: message types have no __post_init__ (decode does not call it)")
+    if any(container == "dict" for _, container in _LAYOUT[cls]):
+        _MUTABLE.add(cls)
     MESSAGE_TYPES[cls.TYPE] = cls
     return cls
+
+
+def _constant(value: Any) -> Callable[[], Any]:
+    return lambda: value
+
+
+def shareable(cls: type[Message]) -> bool:
+    """Whether a decoded message of type ``cls`` may be handed to several receivers
+    (no field of it can be changed in place)."""
+    return cls not in _MUTABLE
 
 
 def _str(value: Any, where: str) -> str:
@@ -220,14 +258,19 @@ def decode(data: bytes | str) -> Message:
     for key in body:
         if key not in fields:
             raise MessageError(f"{kind}: unknown field {key!r} (expected: {', '.join(fields)})")
-    kwargs: dict[str, Any] = {}
+    # a frozen dataclass made without its __init__ (which sets field by field through
+    # object.__setattr__): the defaults, then the converted fields
+    msg = object.__new__(cls)
+    values = msg.__dict__
+    for name, make in _DEFAULTS[cls]:
+        values[name] = make()
     for name, (conv, required, where) in fields.items():
         if name not in body:
             if required:
                 raise MessageError(f"{kind}: missing field {name!r}")
             continue
-        kwargs[name] = conv(body[name], where)
-    return cls(**kwargs)
+        values[name] = conv(body[name], where)
+    return msg
 
 
 # -- the message types --------------------------------------------------------

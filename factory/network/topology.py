@@ -83,7 +83,7 @@ class NetworkConfig(Config):
     outages: list[OutageConfig] = Field(default_factory=list, description="Scheduled link cuts.")
 
 
-@dataclass
+@dataclass(slots=True)
 class Transfer:
     """One message in flight: its route, size and what to do when it arrives or is lost."""
 
@@ -95,7 +95,7 @@ class Transfer:
     queued_s: float = 0.0
 
 
-@dataclass
+@dataclass(slots=True)
 class Link:
     """A full-duplex link between two network nodes."""
 

@@ -1,4 +1,5 @@
-"""docs/bandit.md matches the scenario: its capacity table, bottleneck, line capacity and the 42 computers.
+"""docs/bandit.md matches the scenario: its capacity table, bottleneck, line capacity and the 42 computers;
+docs/network.md lists every message type and which of them are acknowledged.
 
 Only the scenario is loaded; nothing is simulated.
 """
@@ -14,11 +15,13 @@ import pytest
 
 import factory
 from factory.cim.computers import ComputerConfig
+from factory.network.messages import MESSAGE_TYPES
 from factory.scenario.capacity import capacity_table, line_capacity
 from factory.scenario.schema import Scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "bandit.md"
+NETWORK_DOC = ROOT / "docs" / "network.md"
 SCENARIO = ROOT / "scenarios" / "bandit.toml"
 
 #: Relative tolerance for the numbers the doc rounds.
@@ -35,7 +38,7 @@ def table_after(text: str, heading: str) -> list[dict[str, str]]:
     try:
         start = lines.index(heading)
     except ValueError:
-        raise AssertionError(f"docs/bandit.md has no heading {heading!r}") from None
+        raise AssertionError(f"no heading {heading!r}") from None
     i = start + 1
     while i < len(lines) and not lines[i].startswith("|"):
         if lines[i].startswith("#"):
@@ -147,3 +150,24 @@ def test_count_per_kind(doc: str, scn: Scenario) -> None:
     assert counts == dict(Counter(kind_of(c) for c in scn.computers))
     total = next(r for r in rows if r["kind"] == "total")
     assert int(total["count"]) == len(scn.computers) == 42
+
+
+def test_network_doc_lists_every_message_type_and_the_acknowledged_ones() -> None:
+    rows = table_after(NETWORK_DOC.read_text(encoding="utf-8"), "## Messages")
+    types = [r["type"] for r in rows]
+    assert len(types) == len(set(types)), "a message type is listed twice"
+    assert set(types) == set(MESSAGE_TYPES), (
+        f"missing: {sorted(set(MESSAGE_TYPES) - set(types))}, not registered: {sorted(set(types) - set(MESSAGE_TYPES))}"
+    )
+    assert {r["ack"] for r in rows} <= {"yes", ""}, "the ack column says yes or nothing"
+    acked = {r["type"] for r in rows if r["ack"] == "yes"}
+    assert acked == {t for t, cls in MESSAGE_TYPES.items() if cls.ACK}
+    assert all(r["in the Bandit line"] for r in rows), "every type says who sends it to whom in the Bandit line"
+
+
+def test_bandit_doc_names_the_acknowledged_commands(doc: str) -> None:
+    text = " ".join(section(doc, "## The control system").split())
+    found = re.findall(r"Commands \(([^)]*)\) are acknowledged", text)
+    assert len(found) == 1, "the control system section lists the commands as 'Commands (...) are acknowledged'"
+    named = set(re.findall(r"`([\w-]+)`", found[0]))
+    assert named == {t for t, cls in MESSAGE_TYPES.items() if cls.ACK}
