@@ -101,3 +101,26 @@ def test_readme_commands_match_ci() -> None:
     commands = re.findall(r"```sh\n(.*?)\n```", readme, re.S)
     assert commands[1].strip() == ci.strip()
     assert "factory run scenarios/flexible_cell.toml" in commands[0]
+
+
+def test_readme_examples_name_valid_scenarios_and_overrides(capsys) -> None:
+    # every `factory run/validate` line of the README loads, with its --set overrides
+    import shlex
+
+    from factory.cli import main
+
+    readme = (ROOT / "README.md").read_text()
+    checked = 0
+    for block in re.findall(r"```sh\n(.*?)\n```", readme, re.S):
+        for line in block.splitlines():
+            words = shlex.split(line.split("#", 1)[0].split("&&")[-1])
+            if len(words) < 3 or words[0].rsplit("/", 1)[-1] != "factory" or words[1] not in ("run", "validate"):
+                continue
+            args = ["validate", str(ROOT / words[2])]
+            for i, w in enumerate(words):
+                if w == "--set":
+                    args += ["--set", words[i + 1]]
+            assert main(args) == 0, line
+            checked += 1
+    capsys.readouterr()
+    assert checked >= 6

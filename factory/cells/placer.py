@@ -5,8 +5,11 @@ A unit (a pallet with a circuit board, say) comes in; the robot registers it
 place, that many components from the feeder of that part number, one
 ``cycle`` each. What to place comes from its controller's :class:`Recipe`
 (``items``, from the process plan and the unit's variant) or, without a
-controller, from ``places``. A feeder that runs empty starves the robot until it
-is refilled. Every placement is an opportunity for a defect (for DPMO):
+controller, from ``places``. The components are the unit's from the moment
+the robot takes them (the genealogy counts them then). When all of them are in
+their feeders, the robot takes them at once and the operation is one timed step
+(index plus one cycle per component); otherwise it goes lot by lot, and a feeder
+that runs empty starves the robot until it is refilled. Every placement is an opportunity for a defect (for DPMO):
 ``placement_ppm`` per million placements go wrong, and defective components
 from the supplier make the unit defective too. Which lots went into which unit
 is recorded in the components table (the genealogy).
@@ -112,7 +115,27 @@ class Placer(EquipmentNode):
             items = recipe.items if recipe is not None and recipe.items else self._default
             log("start", server.path, part.id, "")
             consumed = self.last_consumed[server.index] = []
-            ok = yield from server.work(part, self._index())
+            feeders = [(self.feeder(pn), pn, qty) for pn, qty in items]
+            if all(f.level >= qty for f, _, qty in feeders):
+                # every component is there: take them all, then one operation (register
+                # the unit, place them one by one), one kernel event instead of one per lot
+                duration = self._index()
+                n = 0
+                for feeder, pn, qty in feeders:
+                    for lot, k, bad in feeder.take(qty):
+                        rec.component(pn, lot, k, bad, "placed", part.id, self.path)
+                        consumed.append((pn, lot, k, bad))
+                        part.add_defects(bad)
+                    duration += sum(self._cycle() for _ in range(qty))
+                    n += qty
+                ok = yield from server.work(part, duration)
+                if self._p_place > 0:
+                    part.add_defects(int(self._quality_rng.binomial(n, self._p_place)))
+                part.opportunities += n
+                self.n_placed += n
+                items = ()
+            else:
+                ok = yield from server.work(part, self._index())
             for pn, qty in items if ok else ():
                 feeder = self.feeder(pn)
                 left = qty

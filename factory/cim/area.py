@@ -7,7 +7,8 @@ the process plan is asked to report the unit's start. It collects the cells'
 reports and tells the shop floor (and the MES) when a work order has started in
 the area (``operation-start``), has been through the whole area or was scrapped
 in it (``operation-complete``). Every ``status_every`` seconds it sends the
-line supervisor a status report with its counts.
+line supervisor a status report with its counts, and what its cells' latest
+status reports say (cells reporting, servers down).
 """
 
 from __future__ import annotations
@@ -64,6 +65,8 @@ class AreaController(Computer):
         self.started: set[str] = set()  # open work orders that have started in the area
         self.n_released = 0
         self.n_started = 0
+        #: The latest status report of each cell (by path): its counts.
+        self.cell_status: dict[str, dict[str, int]] = {}
         self.n_done = 0
         self.n_scrapped = 0
 
@@ -118,6 +121,8 @@ class AreaController(Computer):
                     ),
                 )
             self.open[msg.work_order_id] = waiting
+        elif isinstance(msg, StatusReport) and msg.state == "up":
+            self.cell_status[msg.source] = dict(msg.counts)
         elif isinstance(msg, OperationStart) and msg.work_order_id in self.open:
             if msg.work_order_id in self.started:
                 return
@@ -173,6 +178,10 @@ class AreaController(Computer):
                     "started": self.n_started,
                     "in_process": len(self.started),
                     "done": self.n_done,
+                    "cells_reporting": len(self.cell_status),
+                    "servers_down": sum(
+                        c.get("down-in-repair", 0) + c.get("down-waiting-repair", 0) for c in self.cell_status.values()
+                    ),
                     "scrapped": self.n_scrapped,
                     "open": len(self.open),
                 }

@@ -20,7 +20,15 @@ production run". Here a cell controller
 * reports every unit one of its devices scraps (a rework terminal, say, that
   has no operations of its own in the process plan) as ``operation-complete``
   with result ``scrap``;
-* asks the material computer for a refill when a feeder runs low.
+* asks the material computer for a refill when a feeder runs low;
+* every ``status_every`` seconds reads its devices' status and sends its area a
+  ``status-report``: units done and scrapped, programs downloaded, and how many
+  of its devices' servers are in each state (``productive``, ``starved``,
+  ``down-in-repair``, ...).
+
+A device cannot start an operation until its cell controller has the work
+order's dispatch and the program (it stays *starved* meanwhile): the controller
+starts and holds its devices through that.
 
 A crashed cell controller stops its devices; the dispatches it got are kept (on
 disk) and it asks again for what was in flight.
@@ -41,7 +49,7 @@ from ..cells.feeders import Feeder
 from ..cells.node import EquipmentNode
 from ..cells.placer import Placer
 from ..cells.server import Server
-from ..config import Name
+from ..config import Name, PositiveSeconds
 from ..network.bus import Delivery
 from ..network.messages import (
     ConsumptionReport,
@@ -52,6 +60,7 @@ from ..network.messages import (
     OperationStart,
     ProgramDownload,
     ProgramRequest,
+    StatusReport,
 )
 from ..sim.part import Part
 from ..sim.simulation import Simulation
@@ -71,6 +80,9 @@ class CellControllerConfig(ComputerConfig):
     mes: Name | None = Field(None, description="The MES computer that gets consumption reports.")
     material: Name | None = Field(None, description="The material computer that brings refills.")
     preload: bool = Field(False, description="Start with every program of its devices already downloaded.")
+    status_every: PositiveSeconds | None = Field(
+        None, description="Period of the status reports to `reports_to`, seconds (none: no reports)."
+    )
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
         refs = super().references()
@@ -116,6 +128,23 @@ class CellController(Computer):
                 step = self.product.step_of(device.name) if ctx.product is not None else None
                 if step is not None:
                     self.library |= {self.product.program(step.operation, v) for v in self.product.variants()}
+
+    def start(self) -> None:
+        super().start()
+        if self.config.status_every is not None and self.config.reports_to is not None:
+            self.sim.process(self._status(self.config.reports_to, self.config.status_every))
+
+    def _status(self, dest: str, every: float) -> Generator[simpy.Event, Any, None]:
+        while True:
+            yield self.sim.timeout(every)
+            if not self.up:
+                continue
+            counts = {"units": self.n_units, "scrapped": self.n_scrapped, "downloads": self.n_downloads}
+            for device in self.devices:
+                for server in device.servers:
+                    label = server.state.label
+                    counts[label] = counts.get(label, 0) + 1
+            self.send(dest, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts))
 
     def _op_of(self, device: EquipmentNode) -> str | None:
         if self.ctx.product is None:

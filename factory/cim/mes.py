@@ -42,6 +42,9 @@ from .computers import CimContext, Computer, ComputerConfig, register_computer_k
 
 __all__ = ["MES_TABLES", "MesComputer", "MesConfig"]
 
+#: Rows of the append-only tables kept in memory before they are written.
+_BATCH_ROWS = 5000
+
 MES_TABLES = {
     "work_orders": (
         "work_order TEXT PRIMARY KEY, order_id TEXT, serial TEXT, variant TEXT, placed_s REAL, "
@@ -95,6 +98,12 @@ class MesComputer(Computer):
         )
         self.serials: dict[str, str] = {}
         self.n_rows = 0
+        self._rows: dict[str, list[tuple[Any, ...]]] = {
+            "genealogy": [],
+            "inventory_transactions": [],
+            "quality_results": [],
+        }
+        self._n_buffered = 0
 
     def on_message(self, delivery: Delivery) -> None:
         msg = delivery.message
@@ -108,33 +117,30 @@ class MesComputer(Computer):
         elif isinstance(msg, ConsumptionReport):
             serial = self.serials.get(msg.work_order_id, "")
             rows = list(zip(msg.part_numbers, msg.lots, msg.quantities, msg.defects, strict=True))
-            db.executemany(
-                "INSERT INTO genealogy VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            self._append(
+                "genealogy",
                 [(serial, msg.work_order_id, pn, lot, q, d, msg.source, msg.t_s) for pn, lot, q, d in rows],
             )
-            db.executemany(
-                "INSERT INTO inventory_transactions VALUES (?, ?, ?, ?, ?, 'issue', ?)",
-                [(msg.t_s, msg.source, pn, lot, -q, msg.work_order_id) for pn, lot, q, _ in rows],
+            self._append(
+                "inventory_transactions",
+                [(msg.t_s, msg.source, pn, lot, -q, "issue", msg.work_order_id) for pn, lot, q, _ in rows],
             )
-            self.n_rows += 2 * len(rows)
         elif isinstance(msg, InventoryUpdate):
-            db.execute(
-                "INSERT INTO inventory_transactions VALUES (?, ?, ?, ?, ?, ?, '')",
-                (self.sim.now, msg.location, msg.part_number, msg.lot, msg.delta, msg.reason),
+            self._append(
+                "inventory_transactions",
+                [(self.sim.now, msg.location, msg.part_number, msg.lot, msg.delta, msg.reason, "")],
             )
         elif isinstance(msg, QualityResult):
-            db.execute(
-                "INSERT INTO quality_results VALUES (?, ?, ?, ?, ?, ?, ?)",
-                (
-                    self.serials.get(msg.work_order_id, ""),
-                    msg.work_order_id,
-                    msg.station,
-                    msg.test,
-                    int(msg.passed),
-                    msg.result,
-                    msg.t_s,
-                ),
+            row = (
+                self.serials.get(msg.work_order_id, ""),
+                msg.work_order_id,
+                msg.station,
+                msg.test,
+                int(msg.passed),
+                msg.result,
+                msg.t_s,
             )
+            self._append("quality_results", [row])
         elif isinstance(msg, OperationStart) and msg.operation.startswith("area:"):
             db.execute(
                 "UPDATE work_orders SET status = 'in-process', started_s = ? "
@@ -151,9 +157,26 @@ class MesComputer(Computer):
                 (status, msg.operation.removeprefix("area:"), msg.t_s, msg.work_order_id),
             )
 
+    def _append(self, table: str, rows: list[tuple[Any, ...]]) -> None:
+        """Rows for an append-only table: written in batches, in the order they came."""
+        self._rows[table].extend(rows)
+        self.n_rows += len(rows)
+        self._n_buffered += len(rows)
+        if self._n_buffered >= _BATCH_ROWS:
+            self._write()
+
+    def _write(self) -> None:
+        for table, rows in self._rows.items():
+            if rows:
+                marks = ", ".join("?" * len(rows[0]))
+                self.db.executemany(f"INSERT INTO {table} VALUES ({marks})", rows)
+                rows.clear()
+        self._n_buffered = 0
+
     def database(self) -> str:
         """Commit and close the database; its (temporary) file."""
         if self.db is not None:
+            self._write()
             self.db.commit()
             self.db.close()
             self.db = None  # type: ignore[assignment]

@@ -120,15 +120,17 @@ class PretestComputer(Computer):
                     outcomes[k] = outcomes.get(k, 0) + v
             passed = outcomes.get("passed", 0) + outcomes.get("escaped", 0)
             rejected = outcomes.get("detected", 0) + outcomes.get("false_reject", 0)
-            if self.up:
-                report = ProductionPerformance(
-                    source=self.path,
-                    period_start_s=t0,
-                    period_end_s=self.sim.now,
-                    produced=max(passed - last["passed"], 0),
-                    scrapped=max(rejected - last["rejected"], 0),
-                )
-                for dest in self.config.reports_to:
-                    self.send(dest, report)
+            if not self.up:
+                continue  # the counts carry over to the next report
+            report = ProductionPerformance(
+                source=self.path,
+                period_start_s=t0,
+                period_end_s=self.sim.now,
+                # (the station's counts start again at the end of the warm-up)
+                produced=passed - last["passed"] if passed >= last["passed"] else passed,
+                scrapped=rejected - last["rejected"] if rejected >= last["rejected"] else rejected,
+            )
+            for dest in self.config.reports_to:
+                self.send(dest, report)
             last = {"passed": passed, "rejected": rejected}
             t0 = self.sim.now

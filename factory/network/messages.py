@@ -211,11 +211,16 @@ def _converter(hint: Any) -> Converter:
 
         return union
     if origin is tuple:
-        item = _converter(get_args(hint)[0])
+        item_hint = get_args(hint)[0]
+        item = _converter(item_hint)
+        # lists of strings or integers: one type check per item, no conversion
+        plain = item_hint if item_hint in (str, int) else None
 
         def seq(value: Any, where: str) -> tuple[Any, ...]:
             if type(value) is not list:
                 raise MessageError(f"{where}: expected a list, got {type(value).__name__}")
+            if plain is not None and all(type(v) is plain for v in value):
+                return tuple(value)
             return tuple(item(v, f"{where}[{i}]") for i, v in enumerate(value))
 
         return seq

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import networkx as nx
+import simpy
 from pydantic import Field
 
 from ..config import Config, Count, Name, PositiveReal, PositiveSeconds, Seconds
@@ -93,6 +94,8 @@ class Transfer:
     on_drop: Callable[[str], None]
     hop: int = 0
     queued_s: float = 0.0
+    #: The callback of its hop timers (made once per transfer).
+    hop_done: Callable[[Any], None] | None = None
 
 
 @dataclass(slots=True)
@@ -188,6 +191,7 @@ class PlantNetwork:
         ``on_arrival`` is called as the only callback of a kernel event (the last hop's
         timer), so it may act as the last thing of that event."""
         t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop)
+        t.hop_done = lambda _: self._hop_done(t)
         if not t.hops:
             timer = self.sim.timeout(0.0)
             timer.callbacks.append(lambda _: on_arrival())
@@ -210,13 +214,14 @@ class PlantNetwork:
         self._send(link, d, t)
 
     def _send(self, link: Link, d: int, t: Transfer) -> None:
-        now = self.sim.now
-        start = max(now, link.busy_until[d])
-        done = start + t.size_bytes * 8.0 / link.bandwidth_bps
-        link.busy_until[d] = done
+        env = self.sim.env
+        now = env.now
+        busy = link.busy_until
+        done = (now if now > busy[d] else busy[d]) + t.size_bytes * 8.0 / link.bandwidth_bps
+        busy[d] = done
         link.n_sent += 1
-        timer = self.sim.timeout(done + link.latency_s - now)
-        timer.callbacks.append(lambda _: self._hop_done(t))
+        timer = simpy.Timeout(env, done + link.latency_s - now)
+        timer.callbacks.append(t.hop_done)  # type: ignore[arg-type]
 
     def _hop_done(self, t: Transfer) -> None:
         t.hop += 1

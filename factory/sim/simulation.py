@@ -54,12 +54,12 @@ class Simulation:
         self.warmup_s = 0.0
 
     def _now(self) -> float:
-        return float(self.env.now)
+        return self.env.now
 
     @property
     def now(self) -> float:
-        """Current simulated time in seconds."""
-        return float(self.env.now)
+        """Current simulated time in seconds (a float: the clock starts at 0.0)."""
+        return self.env.now
 
     def stream(self, name: str) -> np.random.Generator:
         """The random generator of stream ``name`` (see :mod:`factory.sim.streams`)."""

@@ -311,6 +311,21 @@ def test_inspection_removes_defects_and_the_sigma_level_is_five_plus(
 
 
 # -- computers and the network --------------------------------------------------------
+def status_reports(res: factory.RunResult, cell: str, area: str) -> int:
+    ev = res.events
+    mine = (ev["kind"] == "deliver") & (ev["entity"] == f"cim/{area}")
+    return int((mine & ev["info"].str.startswith(f"status-report cim/{cell}#")).sum())
+
+
+def test_cell_controllers_report_their_devices_status_to_the_area(nominal: tuple[factory.RunResult, Path]) -> None:
+    res, _ = nominal
+    # every 5 minutes, from each of the 12 cell controllers, to its area controller
+    assert status_reports(res, "c-f2", "front") == 8 * 12 - 1
+    assert status_reports(res, "c-transport", "middle") == 8 * 12 - 1
+    per_type = res.messages[res.messages["type"] == "status-report"]
+    assert set(per_type["dest"]) == {"cim/kitting", "cim/front", "cim/middle", "cim/back", "cim/supervisor"}
+
+
 def test_a_cell_controller_crash_stops_its_robots_and_delays_but_loses_nothing(
     nominal: tuple[factory.RunResult, Path],
 ) -> None:
@@ -319,6 +334,8 @@ def test_a_cell_controller_crash_stops_its_robots_and_delays_but_loses_nothing(
     comp = res.computers.set_index("computer")
     assert comp.loc["c-f2", "crashes"] == 2
     assert comp.loc["c-f2", "down_s"] == pytest.approx(1200.0)
+    # while it was down it read no status and reported none
+    assert 8 * 12 - 1 - 4 <= status_reports(res, "c-f2", "front") < 8 * 12 - 1
     # its robots were down for the crash (failure mode controller:c-f2), the others not
     for robot in ("R04", "R05", "R06"):
         assert res.stations.loc[robot, "down_share"] >= 1200.0 / 25200.0 - 1e-9

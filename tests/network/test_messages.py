@@ -126,3 +126,27 @@ def test_bad_payloads_are_refused_with_a_reason(raw: bytes, fragment: str) -> No
 def test_non_finite_values_cannot_be_sent() -> None:
     with pytest.raises(MessageError, match="cannot encode"):
         CustomerOrder(order_id="o", variant="v", options=(), placed_s=float("nan"), due_s=1.0).encode()
+
+
+def test_a_message_is_encoded_once_and_decoded_copies_do_not_share_mutable_fields() -> None:
+    from factory.network import StatusReport
+    from factory.network.messages import shareable
+
+    order = CustomerOrder(order_id="o1", variant="v", options=("a",), placed_s=1.0, due_s=2.0)
+    assert order.encode() is order.encode()  # worked out once
+    assert shareable(CustomerOrder) and not shareable(StatusReport)
+    report = StatusReport(source="cim/a", state="up", t_s=1.0, counts={"units": 1})
+    raw = report.encode()
+    report.counts["units"] = 2  # a dict can change in place: encoded again, never stale
+    assert report.encode() != raw
+    a, b = decode(raw), decode(raw)
+    assert a == b and a.counts is not b.counts  # type: ignore[attr-defined]
+    # defaults are filled in for fields the payload leaves out, fresh for each message
+    bare = decode(b'{"body":{"source":"cim/a","state":"up","t_s":1.0},"type":"status-report","v":1}')
+    assert (
+        bare.counts == {}
+        and bare.counts
+        is not decode(  # type: ignore[attr-defined]
+            b'{"body":{"source":"cim/a","state":"up","t_s":1.0},"type":"status-report","v":1}'
+        ).counts
+    )  # type: ignore[attr-defined]
