@@ -8,8 +8,9 @@ event that fires when it is ready (it may first need instructions over the bus,
 or a program from the machine files). Meanwhile the server is *starved* (it has
 no instructions); loading the program is *setup*. After the operation the
 device reports it (``completed``); inspection stations report their outcome
-(``inspected``); a device that scraps a part says so (``scrapped``). A station
-without a controller works on its own.
+(``inspected``); a device that scraps a part says so (``scrapped``); a feeder
+running low asks for material (``request_material``). A station without a
+controller works on its own.
 
 ``cells`` defines this protocol and knows nothing of the bus: ``cim``
 implements it.
@@ -27,6 +28,7 @@ from ..sim.part import Part
 from ..sim.states import State
 
 if TYPE_CHECKING:
+    from .feeders import Feeder
     from .node import EquipmentNode
     from .server import Server
 
@@ -66,6 +68,11 @@ class DeviceController:
 
     def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
         """``device`` scrapped ``part`` (``reason``: ``not repairable``, ``failure:...``, ...)."""
+
+    def request_material(self, device: EquipmentNode, feeder: Feeder) -> simpy.Event | None:
+        """A feeder of ``device`` ran low: an event that fires when the refill is in, or
+        ``None`` to let the feeder refill itself (after its ``refill`` time)."""
+        return None
 
 
 def begin_operation(device: EquipmentNode, server: Server, part: Part) -> Generator[simpy.Event, Any, Recipe | None]:

@@ -173,9 +173,8 @@ class Feeder:
     def _ask_refill(self) -> None:
         self.refilling = True
         ctl = self.device.controller
-        request = getattr(ctl, "request_material", None)
-        if callable(request):
-            done: simpy.Event = request(self.device, self)
+        done = ctl.request_material(self.device, self) if ctl is not None else None
+        if done is not None:
             done.callbacks.append(lambda _: self.refilled())
         else:
             self.sim.process(self._refill_locally())
