@@ -24,6 +24,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import json
 import math
@@ -32,6 +33,7 @@ import platform
 import shutil
 import tempfile
 import time
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +123,12 @@ class RunResult:
     feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
+
+    def __post_init__(self) -> None:
+        # the run's MES database is a temporary file until save() puts it into a results
+        # folder; a result never saved takes it with it when it is garbage collected
+        if self.mes_path is not None and Path(self.mes_path).parent == Path(tempfile.gettempdir()):
+            weakref.finalize(self, _remove_quietly, self.mes_path)
 
     def digest(self) -> str:
         """Hex sha256 of the canonical event log of the whole run (from t = 0)."""
@@ -353,6 +361,11 @@ def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
         "parts_per_unit": parts,
         "variants": len(product.variants()) if product else None,
     }
+
+
+def _remove_quietly(path: str) -> None:
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(path)
 
 
 def _copy(src: str, dst: Path) -> None:

@@ -392,3 +392,22 @@ def test_same_seed_same_digest_different_seed_different() -> None:
     b = run(until="2h", events="none").digest()
     c = run(until="2h", events="none", seed=2).digest()
     assert a == b != c
+
+
+def test_the_mes_database_is_a_temporary_file_until_saved(tmp_path: Path) -> None:
+    import gc
+
+    res = run(until="2h", events="none")
+    temp = Path(str(res.mes_path))
+    assert temp.exists() and temp.parent == Path(__import__("tempfile").gettempdir())
+    res.save(tmp_path)
+    assert not temp.exists() and (tmp_path / "mes.sqlite").exists()
+    with sqlite3.connect(tmp_path / "mes.sqlite") as db:
+        assert db.execute("SELECT COUNT(*) FROM work_orders").fetchone()[0] > 0
+    # a result that is never saved does not leave its database behind
+    other = run(until="2h", events="none")
+    temp = Path(str(other.mes_path))
+    assert temp.exists()
+    del other
+    gc.collect()
+    assert not temp.exists()
