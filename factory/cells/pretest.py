@@ -99,6 +99,8 @@ class Pretest(EquipmentNode):
         self._test = config.test.sampler(sim.stream(f"{self.path}/test"))
         self._judge = sim.stream(f"{self.path}/judge")
         self.outcomes = {"passed": 0, "detected": 0, "escaped": 0, "false_reject": 0}
+        #: The same counts since the start of the run (never reset: what its computer reports from).
+        self.totals = dict(self.outcomes)
         #: Components taken from a supply and under test now.
         self.in_test = 0
 
@@ -137,6 +139,7 @@ class Pretest(EquipmentNode):
             else:
                 outcome = "false_reject" if u < cfg.false_reject else "passed"
             self.outcomes[outcome] += 1
+            self.totals[outcome] += 1
             if outcome in ("passed", "escaped"):
                 self.targets[part].put(lot, bool(bad))
                 self.n_out += 1

@@ -8,7 +8,8 @@ reports and tells the shop floor (and the MES) when a work order has started in
 the area (``operation-start``), has been through the whole area or was scrapped
 in it (``operation-complete``). Every ``status_every`` seconds it sends the
 line supervisor a status report with its counts, and what its cells' latest
-status reports say (cells reporting, servers down).
+status reports say: cells reporting, cells silent (no report for two periods:
+down or cut off) and servers down in the cells that report.
 """
 
 from __future__ import annotations
@@ -65,8 +66,8 @@ class AreaController(Computer):
         self.started: set[str] = set()  # open work orders that have started in the area
         self.n_released = 0
         self.n_started = 0
-        #: The latest status report of each cell (by path): its counts.
-        self.cell_status: dict[str, dict[str, int]] = {}
+        #: The latest status report of each cell (by path): (when, its counts).
+        self.cell_status: dict[str, tuple[float, dict[str, int]]] = {}
         self.n_done = 0
         self.n_scrapped = 0
 
@@ -122,7 +123,7 @@ class AreaController(Computer):
                 )
             self.open[msg.work_order_id] = waiting
         elif isinstance(msg, StatusReport) and msg.state == "up":
-            self.cell_status[msg.source] = dict(msg.counts)
+            self.cell_status[msg.source] = (msg.t_s, dict(msg.counts))
         elif isinstance(msg, OperationStart) and msg.work_order_id in self.open:
             if msg.work_order_id in self.started:
                 return
@@ -173,18 +174,22 @@ class AreaController(Computer):
         while True:
             yield self.sim.timeout(self.config.status_every)
             if self.up:
-                counts = {
-                    "released": self.n_released,
-                    "started": self.n_started,
-                    "in_process": len(self.started),
-                    "done": self.n_done,
-                    "cells_reporting": len(self.cell_status),
-                    "servers_down": sum(
-                        c.get("down-in-repair", 0) + c.get("down-waiting-repair", 0) for c in self.cell_status.values()
-                    ),
-                    "scrapped": self.n_scrapped,
-                    "open": len(self.open),
-                }
-                self.send(
-                    self.config.supervisor, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts)
-                )
+                report = StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=self.status_counts())
+                self.send(self.config.supervisor, report)
+
+    def status_counts(self) -> dict[str, int]:
+        """What its status report says now: work orders, and its cells' latest reports
+        (a cell whose last report is older than two periods is *silent*: down, or cut off)."""
+        horizon = self.sim.now - 2 * self.config.status_every
+        fresh = [c for t, c in self.cell_status.values() if t >= horizon]
+        return {
+            "released": self.n_released,
+            "started": self.n_started,
+            "in_process": len(self.started),
+            "done": self.n_done,
+            "cells_reporting": len(fresh),
+            "cells_silent": len(self.cell_status) - len(fresh),
+            "servers_down": sum(c.get("down-in-repair", 0) + c.get("down-waiting-repair", 0) for c in fresh),
+            "scrapped": self.n_scrapped,
+            "open": len(self.open),
+        }

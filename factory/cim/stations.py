@@ -4,7 +4,7 @@
   before each unit it loads the program for the unit's variant (read from the
   pallet's bar code: ``RF-{band}`` tunes the test to the band) — a changeover
   when the program changes — and after each inspection it sends the result to
-  every computer in ``reports_to`` (the area controller, the quality computer,
+  every computer in ``reports_to`` (in the Bandit line the quality computer and
   the MES).
 * A **pretest computer** (`kind = "pretest"`) runs pretest stations and every
   ``report_every`` seconds reports how many components passed and how many were
@@ -21,6 +21,7 @@ from pydantic import Field
 
 from ..cells.control import Recipe
 from ..cells.node import EquipmentNode
+from ..cells.pretest import Pretest
 from ..cells.server import Server
 from ..config import Name, PositiveSeconds
 from ..network.messages import ProductionPerformance, QualityResult
@@ -116,8 +117,9 @@ class PretestComputer(Computer):
             yield self.sim.timeout(self.config.report_every)
             outcomes: dict[str, int] = {}
             for device in self.devices:
-                for k, v in getattr(device, "outcomes", {}).items():
-                    outcomes[k] = outcomes.get(k, 0) + v
+                if isinstance(device, Pretest):
+                    for k, v in device.totals.items():
+                        outcomes[k] = outcomes.get(k, 0) + v
             passed = outcomes.get("passed", 0) + outcomes.get("escaped", 0)
             rejected = outcomes.get("detected", 0) + outcomes.get("false_reject", 0)
             if not self.up:
@@ -126,9 +128,8 @@ class PretestComputer(Computer):
                 source=self.path,
                 period_start_s=t0,
                 period_end_s=self.sim.now,
-                # (the station's counts start again at the end of the warm-up)
-                produced=passed - last["passed"] if passed >= last["passed"] else passed,
-                scrapped=rejected - last["rejected"] if rejected >= last["rejected"] else rejected,
+                produced=passed - last["passed"],
+                scrapped=rejected - last["rejected"],
             )
             for dest in self.config.reports_to:
                 self.send(dest, report)

@@ -411,3 +411,29 @@ def test_the_mes_database_is_a_temporary_file_until_saved(tmp_path: Path) -> Non
     del other
     gc.collect()
     assert not temp.exists()
+
+
+def test_an_area_sees_a_silent_cell_and_the_robots_down_in_its_cells() -> None:
+    from factory.cim.area import AreaController
+    from factory.scenario.build import build
+    from factory.sim import Simulation
+
+    scn = factory.load_scenario(
+        BANDIT,
+        [
+            'computers.c-f2.crashes={ ttf = "3h", ttr = "30m" }',
+            'stations.R01.failures=[{ ttf = "3h", ttr = "30m", crew = "maint" }]',
+        ],
+    )
+    sim = Simulation(seed=1)
+    model = build(scn, sim)
+    front = model.computers["front"]
+    assert isinstance(front, AreaController)
+    sim.run(3 * 3600.0 + 20 * 60.0)  # 20 minutes into the crash of c-f2 and the failure of R01
+    counts = front.status_counts()
+    assert counts["cells_silent"] == 1  # c-f2 has said nothing for 20 minutes
+    assert counts["cells_reporting"] == 3
+    assert counts["servers_down"] == 1  # R01, reported by c-f1
+    sim.run(3 * 3600.0 + 50 * 60.0)  # both back
+    counts = front.status_counts()
+    assert counts["cells_silent"] == 0 and counts["servers_down"] == 0 and counts["cells_reporting"] == 4

@@ -1,5 +1,6 @@
-"""docs/bandit.md matches the scenario: its capacity table, bottleneck, line capacity and the 42 computers;
-docs/network.md lists every message type and which of them are acknowledged.
+"""docs/bandit.md matches the scenario: its capacity table, bottleneck, line capacity and the 42 computers
+(where the inspection results go, which cells send status reports to whom and how often);
+docs/network.md lists every message type, which of them are acknowledged and who gets the quality results.
 
 Only the scenario is loaded; nothing is simulated.
 """
@@ -171,3 +172,45 @@ def test_bandit_doc_names_the_acknowledged_commands(doc: str) -> None:
     assert len(found) == 1, "the control system section lists the commands as 'Commands (...) are acknowledged'"
     named = set(re.findall(r"`([\w-]+)`", found[0]))
     assert named == {t for t, cls in MESSAGE_TYPES.items() if cls.ACK}
+
+
+def test_inspection_results_go_where_the_scenario_sends_them(doc: str, scn: Scenario) -> None:
+    rows = {r["computer"]: r for r in table_after(doc, "### The 42 computers")}
+    inspect = [c for c in scn.computers if kind_of(c) == "inspect"]
+    assert len(inspect) == 9
+    for cfg in inspect:
+        said = re.search(r"each result to ([\w, -]+)$", rows[cfg.name]["sends / receives"])
+        assert said, f"{cfg.name}: the row says 'each result to <computers>'"
+        assert [d.strip() for d in said.group(1).split(",")] == list(cfg.reports_to), cfg.name  # type: ignore[attr-defined]
+    dests = {d for cfg in inspect for d in cfg.reports_to}  # type: ignore[attr-defined]
+    net = {r["type"]: r for r in table_after(NETWORK_DOC.read_text(encoding="utf-8"), "## Messages")}
+    named = set(re.findall(r"`([\w-]+)`", net["quality-result"]["in the Bandit line"].split("->", 1)[1]))
+    assert named == dests, "docs/network.md names the computers that get the quality results"
+
+
+def test_cell_status_reports_match_the_scenario(doc: str, scn: Scenario) -> None:
+    rows = {r["computer"]: r for r in table_after(doc, "### The 42 computers")}
+    by_name = {c.name: c for c in scn.computers}
+    reporting = 0
+    for cfg in scn.computers:
+        if kind_of(cfg) != "cell":
+            continue
+        every = getattr(cfg, "status_every", None)
+        reporting += every is not None
+        text = rows[cfg.name]["sends / receives"]
+        like = re.match(r"as `([\w-]+)`", text)
+        if like:  # "as `c-f1`, without the start": the same reports to the same area
+            ref = by_name[like.group(1)]
+            assert getattr(ref, "status_every", None) == every, cfg.name
+            assert getattr(ref, "reports_to", None) == getattr(cfg, "reports_to", None), cfg.name
+            text = rows[ref.name]["sends / receives"]
+        said = re.search(r"status to ([\w-]+) every (\d+) min", text)
+        if every is None:
+            assert said is None, f"{cfg.name} sends no status reports"
+        else:
+            assert said, f"{cfg.name}: the row says 'status to <area> every <n> min'"
+            assert said.group(1) == getattr(cfg, "reports_to", None), cfg.name
+            assert int(said.group(2)) * 60 == every, cfg.name
+    assert reporting == 12
+    text = " ".join(section(doc, "## The control system").split())
+    assert "Every 5 min each of the 12 cell controllers" in text
