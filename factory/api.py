@@ -44,10 +44,14 @@ import pandas as pd
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
 from .cells.feeders import FEEDER_COLUMNS
-from .reports.kpis import MESSAGE_COLUMNS, line_kpis, message_kpis, message_summary, station_table
+from .faults.injector import FAULT_COLUMNS
+from .faults.spec import FaultSpec
+from .reports.kpis import MESSAGE_COLUMNS, fault_kpis, line_kpis, message_kpis, message_summary, station_table
 from .reports.orders import order_backlog, order_kpis, quality_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
+from .scenario.check import check_faults
+from .scenario.errors import ScenarioError, format_path
 from .scenario.loader import load
 from .scenario.schema import Scenario
 from .sim.recorder import EVENT_LEVELS
@@ -121,6 +125,7 @@ class RunResult:
     mes_path: str | None = None
     computers: pd.DataFrame = field(default_factory=pd.DataFrame)
     feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
+    faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
 
@@ -162,7 +167,7 @@ class RunResult:
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
         """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
         parts.parquet, components.parquet, messages.parquet, computers.csv,
-        feeders.csv, orders.csv, capacity.csv (and mes.sqlite) into ``out_dir``.
+        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite) into ``out_dir``.
         Each file is written atomically and summary.json last, so a folder with
         summary.json is complete."""
         out = Path(out_dir)
@@ -183,6 +188,7 @@ class RunResult:
             self.mes_path = str(out / "mes.sqlite")
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_with(out / "feeders.csv", lambda p: self.feeders.to_csv(p, index=False))
+        write_with(out / "faults.csv", lambda p: self.faults.to_csv(p, index=False, float_format="%.10g"))
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
 
@@ -199,6 +205,7 @@ def run(
     bus: str = "local",
     events: str | None = None,
     overrides: Sequence[str] = (),
+    faults: Sequence[FaultSpec | dict[str, Any]] = (),
     progress: ProgressCallback | None = None,
 ) -> RunResult:
     """Build and run a scenario; return its :class:`RunResult`.
@@ -211,6 +218,8 @@ def run(
         bus: message bus of the controllers; ``"local"`` (the only one so far).
         events: events kept: ``none``, ``summary`` or ``full`` (default: the scenario's).
         overrides: ``key.path=value`` changes, applied when ``scenario`` is a path.
+        faults: more faults, scheduled after the scenario's own ``[[faults]]`` (specs, or
+            tables in the scenario's ``[[faults]]`` format, validated the same way).
         progress: called as ``progress(now_s, until_s)`` during the run.
 
     Raises:
@@ -238,14 +247,39 @@ def run(
     if level not in EVENT_LEVELS:
         raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {level!r}")
     interval = scn.results.interval or default_interval(until_s)
+    extra = _fault_specs(scn, faults)
 
     sim = Simulation(root_seed, events=level)
-    model = build(scn, sim)
+    model = build(scn, sim, faults=extra)
     t0 = time.perf_counter()
     sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
     sim.finish()
     wall = time.perf_counter() - t0
     return _result(model, scn, root_seed, until_s, warmup_s, wall)
+
+
+def _fault_specs(scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]]) -> tuple[FaultSpec, ...]:
+    """``faults`` validated as a scenario's ``[[faults]]`` (errors name ``faults[i].field``)."""
+    from pydantic import ValidationError
+
+    specs: list[FaultSpec] = []
+    for i, item in enumerate(faults):
+        if isinstance(item, FaultSpec):
+            specs.append(item)
+            continue
+        try:
+            specs.append(FaultSpec.model_validate(item))
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            loc: tuple[str | int, ...] = ("faults", i, *err.get("loc", ()))
+            sub = (err.get("ctx") or {}).get("sub")
+            if sub:
+                loc = (*loc, *(int(p) if p.isdigit() else p for p in str(sub).split(".")))
+            raise ScenarioError("<faults>", 0, format_path(loc), str(err.get("msg", exc))) from None
+    problems = check_faults(scn, specs)
+    if problems:
+        raise ScenarioError("<faults>", 0, format_path(problems[0].key), problems[0].message)
+    return tuple(specs)
 
 
 def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: float, wall: float) -> RunResult:
@@ -270,6 +304,17 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         columns=list(FEEDER_COLUMNS),
     )
     orders = pd.DataFrame([row for c in model.computers.values() for row in getattr(c, "table", list)()])
+    faults = pd.DataFrame(model.faults.table() if model.faults else [], columns=list(FAULT_COLUMNS))
+    faults = faults.astype(
+        {
+            "occurrence": "int64",
+            "start_s": "float64",
+            "end_s": "float64",
+            "duration_s": "float64",
+            "detected_s": "float64",
+        }
+    )
+    kpis.update(fault_kpis(faults, warmup_s, until_s))
     kpis.update(quality_kpis(parts, warmup_s, until_s))
     if not orders.empty:
         kpis.update(order_kpis(orders, parts, warmup_s, until_s))
@@ -336,6 +381,7 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         components=components,
         computers=computers,
         feeders=feeders,
+        faults=faults,
         orders=orders,
         capacity=capacity,
         model=_model_block(model, scn),

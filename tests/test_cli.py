@@ -46,6 +46,7 @@ def test_run_json_and_out_folder(two: Path, tmp_path: Path, capsys) -> None:
         "components.parquet",
         "computers.csv",
         "events.parquet",
+        "faults.csv",
         "feeders.csv",
         "messages.parquet",
         "orders.csv",

@@ -28,16 +28,18 @@ import simpy
 from pydantic import Field, model_validator
 from simpy import Interrupt
 
-from ..config import PositiveReal, config_error
+from ..config import Config, PositiveReal, config_error
+from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State, TimeWeighted
+from .failures import breakdown
 from .node import BuildContext, DowntimeConfig, EquipmentNode, register_node_kind
 from .queues import Inlet
 from .routes import Route
 from .server import Phase, Server, Stop
 
-__all__ = ["Conveyor", "ConveyorConfig"]
+__all__ = ["Conveyor", "ConveyorConfig", "ConveyorStop"]
 
 
 class ConveyorConfig(DowntimeConfig):
@@ -283,3 +285,20 @@ class Conveyor(EquipmentNode):
     def close(self, now: float) -> None:
         super().close(now)
         self.load.close(now)
+
+
+@register_fault_kind
+class ConveyorStop(FaultKind):
+    """The belt stops (an emergency stop, a jammed part on the belt) for ``duration``: the
+    parts on it stay where they are and the conveyor is down; no crew is needed."""
+
+    name = "conveyor-stop"
+    description = "The belt stops for `duration`; parts stay on it."
+    target = "conveyor"
+
+    def accepts(self, entity: Any) -> bool:
+        return isinstance(entity, Conveyor)
+
+    def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
+        done = breakdown(entity.servers[0], duration_s, mode="belt-stop", policy="resume")
+        return Injected(done, (entity.path,))

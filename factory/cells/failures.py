@@ -24,16 +24,19 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, field_validator, model_validator
 
-from ..config import Config, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
+from ..config import Config, Count, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
+from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.distributions import Distribution
 from .server import BusyClock, Server, Stop
 
 __all__ = [
+    "BreakdownParams",
     "CalendarConfig",
     "CrewConfig",
     "FailureModeConfig",
     "MaintenanceConfig",
     "RepairCrews",
+    "StationBreakdown",
     "breakdown",
     "start_calendar",
     "start_failure_modes",
@@ -303,3 +306,43 @@ def _off_timeline(cal: CalendarConfig) -> Generator[tuple[float, float], None, N
                 yield pending
             pending = (t0, t1)
         base += cal.period
+
+
+# -- injected faults ----------------------------------------------------------
+class BreakdownParams(Config):
+    """Parameters of a `station-breakdown` fault (`params = { policy = "scrap" }`)."""
+
+    doc_title = "station-breakdown parameters"
+
+    policy: Literal["resume", "restart", "scrap"] = Field(
+        "resume", description="What happens to the part in process: resume, restart or scrap it."
+    )
+    crew: Name | None = Field(None, description="Repair crew that repairs it (waited for); none = repaired at once.")
+    server: Count | None = Field(None, description="Index of the server that breaks (default: all of them).")
+
+
+@register_fault_kind
+class StationBreakdown(FaultKind):
+    """A station (any node with servers) breaks down and is repaired: the mechanism of the
+    sampled failures (the same interruption, part policy and crews); ``duration`` is the
+    repair time once a crew member has started."""
+
+    name = "station-breakdown"
+    description = "The station's servers fail now; repaired (by the crew, if any) after `duration`."
+    target = "station"
+    params_model = BreakdownParams
+
+    def accepts(self, entity: Any) -> bool:
+        return bool(getattr(entity, "servers", None)) and all(isinstance(s, Server) for s in entity.servers)
+
+    def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
+        assert isinstance(params, BreakdownParams)
+        crews = ctx.service("crews")
+        crew = crews.resources.get(params.crew) if crews is not None and params.crew is not None else None
+        if params.crew is not None and crew is None:
+            raise ValueError(f"{entity.path}: no repair crew {params.crew!r} in this model")
+        servers = entity.servers if params.server is None else [entity.servers[params.server]]
+        mode = "injected"
+        procs = [breakdown(s, duration_s, mode=mode, policy=params.policy, crew=crew) for s in servers]
+        done = procs[0] if len(procs) == 1 else simpy.AllOf(ctx.sim.env, procs)
+        return Injected(done, (entity.path,))

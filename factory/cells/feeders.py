@@ -28,13 +28,14 @@ import simpy
 from pydantic import Field, model_validator
 
 from ..config import Config, Count, Dist, Name, PositiveCount, config_error
+from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.distributions import Fixed
 from ..sim.simulation import Simulation
 
 if TYPE_CHECKING:
     from .node import EquipmentNode
 
-__all__ = ["FEEDER_COLUMNS", "Feeder", "FeederConfig", "Take"]
+__all__ = ["FEEDER_COLUMNS", "Feeder", "FeederConfig", "FeederJam", "Take"]
 
 
 class FeederConfig(Config):
@@ -83,6 +84,7 @@ FEEDER_COLUMNS = (
     "taken",
     "returned",
     "level",
+    "jams",
 )
 
 #: What a take returns: (lot, units, defective units) per lot.
@@ -116,6 +118,10 @@ class Feeder:
         self.n_returned = 0
         self._available: simpy.Event | None = None
         self._space: simpy.Event | None = None
+        #: Jams in effect (a jammed feeder presents nothing).
+        self.jams = 0
+        self.n_jams = 0
+        sim.register(self.path, self)
 
     def _next_lot(self) -> str:
         self.lot_no += 1
@@ -123,12 +129,34 @@ class Feeder:
 
     @property
     def level(self) -> int:
-        """Units in the feeder now."""
+        """Units the feeder can present now (none while it is jammed)."""
+        if self.jams:
+            return 0
         return len(self.units) if self.config.pretested else self.count
+
+    @property
+    def stock(self) -> int:
+        """Units in the feeder now (jammed or not)."""
+        return len(self.units) if self.config.pretested else self.count
+
+    def jam(self) -> None:
+        """The feeder jams: it presents nothing until :meth:`clear` (refills still arrive)."""
+        self.jams += 1
+        self.n_jams += 1
+        self.sim.recorder.log("jam", self.path)
+
+    def clear(self) -> None:
+        """A jam is cleared; a device waiting for a unit gets it."""
+        self.jams -= 1
+        if not self.jams:
+            self.sim.recorder.log("unjam", self.path)
+            self._notify()
 
     # -- taking --------------------------------------------------------------
     def take(self, n: int) -> Take:
-        """Take up to ``n`` units now (fewer if it runs short): [(lot, units, defective)]."""
+        """Take up to ``n`` units now (fewer if it runs short or is jammed): [(lot, units, defective)]."""
+        if self.jams:
+            return []
         if self.config.pretested:
             got: dict[str, list[int]] = {}
             while n and self.units:
@@ -212,7 +240,8 @@ class Feeder:
             "received": self.n_received,
             "taken": self.n_taken,
             "returned": self.n_returned,
-            "level": self.level,
+            "level": self.stock,
+            "jams": self.n_jams,
         }
 
     def has_space(self) -> bool:
@@ -233,3 +262,22 @@ class Feeder:
         self.units.append((lot, defective))
         self.n_received += 1
         self._notify()
+
+
+@register_fault_kind
+class FeederJam(FaultKind):
+    """A feeder jams (a tape that does not advance, parts wedged in a bowl's track) for
+    ``duration``: the device waits (starved) for its parts until the jam is cleared."""
+
+    name = "feeder-jam"
+    description = "The feeder presents nothing for `duration`; its device waits for it."
+    target = "feeder"
+
+    def accepts(self, entity: Any) -> bool:
+        return isinstance(entity, Feeder)
+
+    def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
+        entity.jam()
+        done = ctx.sim.timeout(duration_s)
+        done.callbacks.append(lambda _: entity.clear())
+        return Injected(done, (entity.path, entity.device.path))

@@ -10,6 +10,11 @@ in it (``operation-complete``). Every ``status_every`` seconds it sends the
 line supervisor a status report with its counts, and what its cells' latest
 status reports say: cells reporting, cells silent (no report for two periods:
 down or cut off) and servers down in the cells that report.
+
+Alarms are logged (event ``alarm``, info ``<code>:<path>``) and passed to the
+supervisor: those its cells raise (a device down, a feeder jammed) and its own
+``cell-silent`` alarm when a cell that used to report has been silent for two
+periods (checked every ``status_every`` seconds).
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from pydantic import Field
 
 from ..config import Name, PositiveSeconds
 from ..network.bus import Delivery
-from ..network.messages import Dispatch, OperationComplete, OperationStart, StatusReport, WorkOrderRelease
+from ..network.messages import Alarm, Dispatch, OperationComplete, OperationStart, StatusReport, WorkOrderRelease
 from ..sim.simulation import Simulation
 from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
 
@@ -70,11 +75,37 @@ class AreaController(Computer):
         self.cell_status: dict[str, tuple[float, dict[str, int]]] = {}
         self.n_done = 0
         self.n_scrapped = 0
+        #: Cells found silent and not heard from since.
+        self.silent: set[str] = set()
+        self.n_alarms = 0
 
     def start(self) -> None:
         super().start()
         if self.config.supervisor is not None:
             self.sim.process(self._status())
+        self.sim.process(self._watch_cells())
+
+    def _alarm(self, code: str, subject: str, severity: str = "warning") -> None:
+        """Log an alarm about ``subject`` (a path) and pass it to the supervisor."""
+        self.n_alarms += 1
+        self.sim.recorder.log("alarm", self.path, -1, f"{code}:{subject}")
+        if self.config.supervisor is not None:
+            alarm = Alarm(source=self.path, severity=severity, code=code, text=subject, t_s=self.sim.now)
+            self.send(self.config.supervisor, alarm)
+
+    def _watch_cells(self) -> Generator[simpy.Event, Any, None]:
+        """Every ``status_every``: a cell that has reported before and now has been silent for
+        two periods (down, or cut off) raises a ``cell-silent`` alarm, once."""
+        period = self.config.status_every
+        while True:
+            yield self.sim.timeout(period)
+            if not self.up:
+                continue
+            horizon = self.sim.now - 2 * period
+            for cell, (t, _) in sorted(self.cell_status.items()):
+                if t < horizon and cell not in self.silent:
+                    self.silent.add(cell)
+                    self._alarm("cell-silent", cell, "critical")
 
     def _cell_ops(self, cell: str, variant: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
         comp = self.ctx.computers.get(cell)
@@ -124,6 +155,9 @@ class AreaController(Computer):
             self.open[msg.work_order_id] = waiting
         elif isinstance(msg, StatusReport) and msg.state == "up":
             self.cell_status[msg.source] = (msg.t_s, dict(msg.counts))
+            self.silent.discard(msg.source)
+        elif isinstance(msg, Alarm):
+            self._alarm(msg.code, msg.text, msg.severity)
         elif isinstance(msg, OperationStart) and msg.work_order_id in self.open:
             if msg.work_order_id in self.started:
                 return

@@ -24,7 +24,9 @@ production run". Here a cell controller
 * every ``status_every`` seconds reads its devices' status and sends its area a
   ``status-report``: units done and scrapped, programs downloaded, and how many
   of its devices' servers are in each state (``productive``, ``starved``,
-  ``down-in-repair``, ...).
+  ``down-in-repair``, ...); a device it finds down, or a feeder it finds jammed,
+  is raised once as an ``alarm`` (code ``device-down`` or ``feeder-jam``, the
+  path in its text) until it is back.
 
 A device cannot start an operation until its cell controller has the work
 order's dispatch and the program (it stays *starved* meanwhile): the controller
@@ -52,6 +54,7 @@ from ..cells.server import Server
 from ..config import Name, PositiveSeconds
 from ..network.bus import Delivery
 from ..network.messages import (
+    Alarm,
     ConsumptionReport,
     Dispatch,
     InventoryUpdate,
@@ -121,6 +124,8 @@ class CellController(Computer):
         self.n_units = 0
         self.n_scrapped = 0
         self.n_downloads = 0
+        #: Alarms raised and not cleared yet: (code, path).
+        self.alarmed: set[tuple[str, str]] = set()
         self._ops = {d.name: self._op_of(d) for d in self.devices}
         self._asrs = next((d for d in self.devices if isinstance(d, Asrs)), None)
         if config.preload:
@@ -145,6 +150,20 @@ class CellController(Computer):
                     label = server.state.label
                     counts[label] = counts.get(label, 0) + 1
             self.send(dest, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts))
+            self._alarms(dest)
+
+    def _alarms(self, dest: str) -> None:
+        """Raise an alarm for each device newly found down and each feeder newly found jammed."""
+        now: set[tuple[str, str]] = set()
+        for device in self.devices:
+            if any(s.n_failed for s in device.servers):
+                now.add(("device-down", device.path))
+            for feeder in getattr(device, "feeders", {}).values():
+                if feeder.jams:
+                    now.add(("feeder-jam", feeder.path))
+        for code, path in sorted(now - self.alarmed):
+            self.send(dest, Alarm(source=self.path, severity="warning", code=code, text=path, t_s=self.sim.now))
+        self.alarmed = now
 
     def _op_of(self, device: EquipmentNode) -> str | None:
         if self.ctx.product is None:

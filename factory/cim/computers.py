@@ -31,6 +31,7 @@ from ..cells.control import DeviceController
 from ..cells.node import EquipmentNode, Node
 from ..cells.server import Stop
 from ..config import Config, Count, Dist, Name, PositiveSeconds
+from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..network.bus import Bus, Delivery
 from ..network.endpoint import Endpoint
 from ..network.messages import Message, StatusReport
@@ -44,6 +45,7 @@ __all__ = [
     "CimContext",
     "Computer",
     "ComputerConfig",
+    "ComputerCrash",
     "CrashConfig",
     "register_computer_kind",
 ]
@@ -178,9 +180,7 @@ class Computer(DeviceController):
         while True:
             yield self.sim.timeout(ttf())
             self.crash()
-            t0 = self.sim.now
             yield self.sim.timeout(ttr())
-            self.down_s += self.sim.now - t0
             self.restart()
 
     def crash(self) -> None:
@@ -207,6 +207,7 @@ class Computer(DeviceController):
         self.sim.recorder.log("restart", self.path)
         since = self.down_since if self.down_since is not None else self.sim.now
         self.down_since = None
+        self.down_s += self.sim.now - since
         stop = Stop("failure", f"controller:{self.name}")
         for device in self.devices:
             for server in device.servers:
@@ -255,3 +256,22 @@ def register_computer_kind(cls: C) -> C:
         raise ValueError(f"computer kind {cls.kind!r} is already registered")
     COMPUTER_KINDS[cls.kind] = cls
     return cls
+
+
+@register_fault_kind
+class ComputerCrash(FaultKind):
+    """A computer (a controller, the MES, ...) crashes and restarts after ``duration``: it
+    hears nothing while down and the devices it controls stop (see :meth:`Computer.crash`)."""
+
+    name = "computer-crash"
+    description = "The computer is down for `duration`; its devices stop; peers resend when it is back."
+    target = "computer"
+
+    def accepts(self, entity: Any) -> bool:
+        return isinstance(entity, Computer)
+
+    def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
+        entity.crash()
+        done = ctx.sim.timeout(duration_s)
+        done.callbacks.append(lambda _: entity.restart())
+        return Injected(done, (entity.path, *(d.path for d in entity.devices)))

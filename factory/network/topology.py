@@ -34,9 +34,19 @@ import simpy
 from pydantic import Field
 
 from ..config import Config, Count, Name, PositiveReal, PositiveSeconds, Seconds
+from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.simulation import Simulation
 
-__all__ = ["AreaConfig", "Link", "LinkConfig", "NetworkConfig", "OutageConfig", "PlantNetwork", "Transfer"]
+__all__ = [
+    "AreaConfig",
+    "Link",
+    "LinkConfig",
+    "LinkCut",
+    "NetworkConfig",
+    "OutageConfig",
+    "PlantNetwork",
+    "Transfer",
+]
 
 BACKBONE = "backbone"
 
@@ -248,6 +258,14 @@ class PlantNetwork:
                 d, t = link.queued.popleft()
                 self._send(link, d, t)
 
+    def cut_off(self, name: str) -> list[str]:
+        """The hosts that cannot reach the backbone while link ``name`` is cut, sorted."""
+        link = self.links[name]
+        g = self.graph.copy()
+        g.remove_edge(link.a, link.b)
+        reach = nx.node_connected_component(g, BACKBONE)
+        return sorted(h for h in self._hosts if h not in reach)
+
     def start(self) -> None:
         """Schedule the configured outages (call once every host is attached).
 
@@ -280,3 +298,25 @@ class PlantNetwork:
             }
             for link in self.links.values()
         ]
+
+
+@register_fault_kind
+class LinkCut(FaultKind):
+    """A network link is cut for ``duration``: messages that reach it are queued (up to its
+    buffer) or dropped, and sent in order when it is restored (see :class:`PlantNetwork`)."""
+
+    name = "link-cut"
+    description = "The link is cut for `duration`: traffic over it is queued up to its buffer, the rest dropped."
+    target = "link"
+
+    def accepts(self, entity: Any) -> bool:
+        return isinstance(entity, Link)
+
+    def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
+        network = ctx.service("network")
+        if not isinstance(network, PlantNetwork):
+            raise ValueError(f"{entity.name}: a link-cut needs the model's plant network")
+        network.cut(entity.name)
+        done = ctx.sim.timeout(duration_s)
+        done.callbacks.append(lambda _: network.restore(entity.name))
+        return Injected(done, (entity.name, *network.cut_off(entity.name)))

@@ -23,6 +23,7 @@ __all__ = [
     "MESSAGE_COLUMNS",
     "SHARE_COLUMNS",
     "STATION_COLUMNS",
+    "fault_kpis",
     "line_kpis",
     "message_kpis",
     "message_summary",
@@ -233,4 +234,21 @@ def message_kpis(messages: pd.DataFrame, warmup_s: float, until_s: float) -> dic
         "messages_delivered": int(delivered.sum()),
         "messages_dropped": int((win["status"] == "dropped").sum()),
         "message_latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
+    }
+
+
+def fault_kpis(faults: pd.DataFrame, warmup_s: float, until_s: float) -> dict[str, Any]:
+    """Injected faults that started in the window: how many, how many the control system
+    detected (an alarm while the fault was in effect), and the mean time to detect (s)."""
+    if faults.empty:
+        return {"faults_injected": 0, "faults_detected": 0, "fault_detect_mean_s": math.nan}
+    start = faults["start_s"].to_numpy(dtype=float)
+    win = faults[(start >= warmup_s) & (start < until_s)]
+    detected = win["detected_s"].to_numpy(dtype=float)
+    ok = ~np.isnan(detected)
+    delay = detected[ok] - win["start_s"].to_numpy(dtype=float)[ok]
+    return {
+        "faults_injected": len(win),
+        "faults_detected": int(ok.sum()),
+        "fault_detect_mean_s": float(delay.mean()) if len(delay) else math.nan,
     }

@@ -12,6 +12,8 @@ from ..cells.feeders import FeederConfig
 from ..cells.node import NODE_KINDS, BuildContext, Node, NodeConfig
 from ..cim.computers import COMPUTER_KINDS, CimContext, Computer
 from ..cim.machine_files import MachineFiles
+from ..faults.injector import FaultInjector
+from ..faults.spec import FaultSpec
 from ..network.bus import Bus, LocalBus
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
@@ -31,6 +33,7 @@ class Model:
     computers: dict[str, Computer] = field(default_factory=dict)
     bus: Bus | None = None
     network: PlantNetwork | None = None
+    faults: FaultInjector | None = None
 
     def node(self, name: str) -> Node:
         """The node called ``name``."""
@@ -59,13 +62,14 @@ def _run_key(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "-", name).strip("-") or "run"
 
 
-def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None) -> Model:
+def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None, faults: tuple[FaultSpec, ...] = ()) -> Model:
     """Create and wire every node and computer of ``scenario`` on ``sim`` and start them.
 
     Nodes are created, connected and started in file order (sources, stations,
     sinks), then the computers, so the model is the same for the same scenario.
     A scenario with computers gets a plant network and a bus (``bus``, or a
-    :class:`LocalBus` over the network).
+    :class:`LocalBus` over the network). The scenario's fault schedule, then
+    ``faults``, are scheduled by a :class:`FaultInjector` once everything runs.
     """
     crews = RepairCrews(sim.env, scenario.crews)
     ctx = BuildContext(
@@ -99,4 +103,8 @@ def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None) -> Model:
         node.start()
     for computer in model.computers.values():
         computer.start()
+    schedule = tuple(scenario.faults) + tuple(faults)
+    if schedule:
+        model.faults = FaultInjector(sim, schedule, {"crews": crews, "network": model.network})
+        model.faults.start()
     return model

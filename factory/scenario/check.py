@@ -13,12 +13,15 @@ from typing import Any, cast
 
 import networkx as nx
 
-from ..cells.node import NODE_KINDS, NodeConfig
+from ..cells.feeders import FeederConfig
+from ..cells.node import NODE_KINDS, EquipmentNode, NodeConfig
 from ..cells.routes import RouteSpec
+from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
+from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration
 from .schema import Scenario
 
-__all__ = ["Problem", "check"]
+__all__ = ["Problem", "check", "check_faults", "fault_targets"]
 
 Key = tuple[str | int, ...]
 
@@ -58,6 +61,7 @@ def check(scn: Scenario) -> list[Problem]:
         _check_computers,
         _check_controlled,
         _check_programs,
+        _check_scenario_faults,
         _check_network,
     ):
         problems.extend(check_fn(scn))
@@ -413,3 +417,58 @@ def _check_network(scn: Scenario) -> Iterator[Problem]:
                 ("network", "outages", i, "link"),
                 f"unknown link {outage.link!r} (expected one of: {listed})",
             )
+
+
+def fault_targets(scn: Scenario) -> dict[str, set[str]]:
+    """The paths a fault may hit in the model of ``scn``, by target class."""
+    out: dict[str, set[str]] = {c: set() for c in TARGET_CLASSES}
+    for section, _, cfg in scn.nodes():
+        cls = NODE_KINDS.get((section, cfg.kind))  # type: ignore[attr-defined]
+        path = f"cells/{cfg.name}"
+        if cls is not None and issubclass(cls, EquipmentNode):
+            out["station"].add(path)
+        if cfg.kind == "conveyor":  # type: ignore[attr-defined]
+            out["conveyor"].add(path)
+        for name in type(cfg).model_fields:
+            value = getattr(cfg, name)
+            feeders = value if isinstance(value, list) else [value]
+            for f in feeders:
+                if isinstance(f, FeederConfig):
+                    out["feeder"].add(f"{path}/feeders/{f.part}")
+    if scn.computers:
+        out["link"] = host_links(scn)
+    out["computer"] = {f"cim/{c.name}" for c in scn.computers}
+    return out
+
+
+def check_faults(
+    scn: Scenario, specs: tuple[FaultSpec, ...] | list[FaultSpec], key: Key = ("faults",)
+) -> list[Problem]:
+    """Problems of the fault schedule ``specs`` for the model of ``scn``: targets that match
+    nothing the kind can hit, repair crews that do not exist."""
+    problems: list[Problem] = []
+    targets = fault_targets(scn)
+    for i, spec in enumerate(specs):
+        kind = FAULT_KINDS[spec.kind]
+        pool = targets[kind.target]
+        if not any(matches(spec.target, p) for p in pool):
+            problems.append(
+                Problem(
+                    None,
+                    None,
+                    (*key, i, "target"),
+                    f"{spec.target!r} matches no {kind.target} of this scenario "
+                    f"(expected {TARGET_CLASSES[kind.target]}; e.g. {', '.join(sorted(pool)[:3]) or 'none here'})",
+                )
+            )
+        crew = spec.params.get("crew")
+        if isinstance(crew, str) and crew not in scn.crews:
+            listed = ", ".join(sorted(scn.crews)) or "none defined"
+            problems.append(
+                Problem(None, None, (*key, i, "params", "crew"), f"unknown crew {crew!r} (expected one of: {listed})")
+            )
+    return problems
+
+
+def _check_scenario_faults(scn: Scenario) -> Iterator[Problem]:
+    yield from check_faults(scn, scn.faults)

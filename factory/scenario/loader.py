@@ -94,6 +94,7 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         computers=tuple(validated.computers),  # type: ignore[attr-defined]
         programs=programs,
         product=product,
+        faults=tuple(validated.faults),  # type: ignore[attr-defined]
         path=path,
         sha256=sha256 if sha256 is not None else hashlib.sha256(text.encode()).hexdigest(),
         document=doc,

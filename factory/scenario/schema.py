@@ -21,6 +21,7 @@ from ..cim.computers import COMPUTER_KINDS, ComputerConfig
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import Product
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
+from ..faults.spec import FaultSpec
 from ..network.topology import NetworkConfig
 from .expand import Origin
 from .locate import Path
@@ -104,6 +105,7 @@ def scenario_model() -> type[BaseModel]:
     fields["computers"] = (list[_computer_type()], Field(default_factory=list))  # type: ignore[misc]
     fields["programs"] = (list[ProgramConfig], Field(default_factory=list))
     fields["product"] = (ProductConfig | None, Field(None))
+    fields["faults"] = (list[FaultSpec], Field(default_factory=list))
     return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
@@ -125,6 +127,7 @@ class Scenario:
         computers: the control system's computers (`[[computers]]`), in file order.
         programs: the machine files (`[[programs]]`, and those of the product).
         product: the product data (`[product]`), loaded from its files.
+        faults: the fault schedule (`[[faults]]`), in file order.
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
         document: the expanded, validated document (plain data).
@@ -142,6 +145,7 @@ class Scenario:
     computers: tuple[ComputerConfig, ...] = ()
     programs: tuple[ProgramConfig, ...] = ()
     product: Product | None = None
+    faults: tuple[FaultSpec, ...] = ()
     path: str = "<memory>"
     sha256: str = ""
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)

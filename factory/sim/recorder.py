@@ -185,6 +185,8 @@ class Recorder:
         self.live: dict[int, Part] = {}
         self.parts = PartRows()
         self.components = ComponentRows()
+        #: Watchers of event kinds: ``kind -> [callback(kind, entity, part, info)]``.
+        self._watch: dict[str, list[Callable[[str, str, int, str], None]]] = {}
         #: Called as ``hook(part, fate)`` whenever a part leaves the system.
         self.leave_hooks: list[Callable[[Part, str], None]] = []
         self.wip = TimeWeighted(0.0)
@@ -213,6 +215,16 @@ class Recorder:
         buf.append((self._clock(), kind, entity, part, info))
         if len(buf) >= _FLUSH:
             self._flush()
+        if self._watch:
+            watchers = self._watch.get(kind)
+            if watchers:
+                for cb in tuple(watchers):
+                    cb(kind, entity, part, info)
+
+    def watch(self, kind: str, callback: Callable[[str, str, int, str], None]) -> None:
+        """Call ``callback(kind, entity, part, info)`` right after each event of ``kind`` is logged
+        (fault triggers and alarm detection use this; the callback must not log ``kind`` itself)."""
+        self._watch.setdefault(kind, []).append(callback)
 
     def _flush(self) -> None:
         buf = self._buf
