@@ -46,11 +46,14 @@ from .atomic import write_text_atomic, write_with
 from .cells.feeders import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
 from .faults.spec import FaultSpec
+from .reports.economics import RobotInvestment
 from .reports.kpis import MESSAGE_COLUMNS, fault_kpis, line_kpis, message_kpis, message_summary, station_table
+from .reports.oee import line_oee
 from .reports.orders import order_backlog, order_kpis, quality_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
 from .scenario.check import check_faults
+from .scenario.economics import EconomicsConfig
 from .scenario.errors import ScenarioError, format_path
 from .scenario.loader import load
 from .scenario.schema import Scenario
@@ -58,7 +61,7 @@ from .sim.recorder import EVENT_LEVELS
 from .sim.simulation import Simulation
 from .sim.timeparse import parse_duration
 
-__all__ = ["RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "run"]
+__all__ = ["RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
 
 #: Version of the layout of saved results (docs/results.md).
 RESULTS_SCHEMA_VERSION = 1
@@ -332,6 +335,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     )
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
+    kpis["down_minutes"] = down_minutes(stations, until_s - warmup_s)
+    kpis["line_oee"] = line_oee(stations)["oee"]
+    if scn.economics is not None:
+        kpis.update(economics_kpis(scn.economics, kpis, until_s - warmup_s))
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
     events = events.astype({"time_s": "float64", "part": "int64"})
     ts = pd.DataFrame(rec.series)
@@ -389,6 +396,49 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         provenance=provenance,
         _digest=rec.digest(),
     )
+
+
+def down_minutes(stations: pd.DataFrame, span_s: float) -> float:
+    """Station-minutes down (failed or waiting for repair) in the window: the down share of
+    every station times its servers and the window, min."""
+    if stations.empty or "down_share" not in stations:
+        return 0.0
+    down = stations["down_share"].fillna(0.0) * stations["servers"].astype(float) * span_s / 60.0
+    return float(down.sum())
+
+
+def economics_kpis(cfg: EconomicsConfig, kpis: dict[str, Any], span_s: float) -> dict[str, Any]:
+    """The investment of ``cfg`` valued with the run's throughput and downtime (per year:
+    the window scaled to the operating hours of a year)."""
+    hours_per_year = cfg.hours_per_day * cfg.days_per_year
+    extra_per_hour = (float(kpis["throughput_per_hour"]) - cfg.baseline_per_hour) * cfg.value_per_unit
+    down_per_hour = float(kpis["down_minutes"]) * 3600.0 / span_s if span_s > 0 else 0.0
+    robot = RobotInvestment(
+        investment=cfg.investment,
+        life_years=cfg.life_years,
+        labor_rate=cfg.labor_rate,
+        upkeep_rate=cfg.upkeep_rate,
+        hours_per_day=cfg.hours_per_day,
+        days_per_year=cfg.days_per_year,
+        workers_displaced=cfg.workers_displaced,
+        depreciation=cfg.depreciation,
+        macrs_class_years=cfg.macrs_class_years,
+        salvage=cfg.salvage,
+        extra_annual_savings=extra_per_hour * hours_per_year if math.isfinite(extra_per_hour) else 0.0,
+        annual_downtime_cost=down_per_hour * hours_per_year * cfg.downtime_cost_per_minute,
+    )
+    return {
+        "annual_labor": robot.annual_labor,
+        "annual_upkeep": robot.annual_upkeep,
+        "annual_depreciation": robot.annual_depreciation,
+        "annual_extra_value": robot.extra_annual_savings,
+        "annual_downtime_cost": robot.annual_downtime_cost,
+        "annual_savings": robot.annual_savings,
+        "roi_percent": robot.roi_percent,
+        "payback_years": robot.payback_years,
+        "npv": robot.npv(cfg.discount_rate, cfg.tax_rate),
+        "irr": robot.irr(cfg.tax_rate),
+    }
 
 
 def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:

@@ -6,6 +6,7 @@
                          [--set key.path=value ...] [--events none|summary|full]
                          [--bus local] [--progress auto|always|never]
     factory validate SCENARIO [--set key.path=value ...]
+    factory report RESULTS_DIR [--html FILE] [--csv DIR] [--quiet]
 
 Exit codes: 0 success, 2 invalid input (one line ``error: FILE:LINE: field: message``),
 1 unexpected failure, 130 interrupted.
@@ -27,6 +28,7 @@ from ._version import __version__
 from .api import RunResult, run
 from .cells.queues import ModelError
 from .reports.kpis import message_summary
+from .reports.report import ReportError, format_tables, load_report, report_tables, write_csv, write_html
 from .scenario.errors import ScenarioError
 from .scenario.loader import load
 from .sim.timeparse import DurationError, format_duration, parse_duration
@@ -87,6 +89,12 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check a scenario file and exit")
     v.add_argument("scenario", metavar="SCENARIO")
     v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
+    rep = sub.add_parser("report", help="tables, CSV files and an HTML page of a run or campaign folder")
+    rep.add_argument("results_dir", metavar="RESULTS_DIR", help="a run folder (summary.json) or a campaign folder")
+    rep.add_argument("--html", metavar="FILE", help="write a self-contained HTML report to FILE")
+    rep.add_argument("--csv", metavar="DIR", help="write every table to DIR/<table>.csv")
+    rep.add_argument("--quiet", action="store_true", help="do not print the tables")
     return p
 
 
@@ -100,7 +108,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "validate":
             return _validate(args)
-    except (ScenarioError, _BadArgument) as exc:
+        if args.command == "report":
+            return _report(args)
+    except (ScenarioError, _BadArgument, ReportError) as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
     except ModelError as exc:
@@ -126,6 +136,22 @@ def _duration_arg(flag: str, value: str | None) -> float | None:
     if s < 0:
         raise _BadArgument(f"{flag}: got {value!r} (expected a duration >= 0)")
     return s
+
+
+def _report(args: argparse.Namespace) -> int:
+    report = load_report(args.results_dir)
+    tables = report_tables(report)
+    if not args.quiet:
+        sys.stdout.write(format_tables(tables))
+    for note in report.notes:
+        sys.stderr.write(f"note: {note}\n")
+    if args.csv:
+        write_csv(tables, args.csv)
+        sys.stdout.write(f"tables written to {args.csv}\n")
+    if args.html:
+        write_html(report, args.html)
+        sys.stdout.write(f"report written to {args.html}\n")
+    return 0
 
 
 def _validate(args: argparse.Namespace) -> int:

@@ -23,6 +23,7 @@ from ..cim.product import Product
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from ..faults.spec import FaultSpec
 from ..network.topology import NetworkConfig
+from .economics import EconomicsConfig
 from .expand import Origin
 from .locate import Path
 from .product import ProductConfig
@@ -106,6 +107,7 @@ def scenario_model() -> type[BaseModel]:
     fields["programs"] = (list[ProgramConfig], Field(default_factory=list))
     fields["product"] = (ProductConfig | None, Field(None))
     fields["faults"] = (list[FaultSpec], Field(default_factory=list))
+    fields["economics"] = (EconomicsConfig | None, Field(None))
     return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
@@ -128,6 +130,7 @@ class Scenario:
         programs: the machine files (`[[programs]]`, and those of the product).
         product: the product data (`[product]`), loaded from its files.
         faults: the fault schedule (`[[faults]]`), in file order.
+        economics: the `[economics]` table, if any.
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
         document: the expanded, validated document (plain data).
@@ -146,6 +149,7 @@ class Scenario:
     programs: tuple[ProgramConfig, ...] = ()
     product: Product | None = None
     faults: tuple[FaultSpec, ...] = ()
+    economics: EconomicsConfig | None = None
     path: str = "<memory>"
     sha256: str = ""
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
