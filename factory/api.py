@@ -336,7 +336,8 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
     kpis["down_minutes"] = down_minutes(stations, until_s - warmup_s)
-    kpis["line_oee"] = line_oee(stations)["oee"]
+    equipment = "servers" in stations and bool((stations["servers"] > 0).any())
+    kpis["line_oee"] = line_oee(stations)["oee"] if equipment else math.nan
     if scn.economics is not None:
         kpis.update(economics_kpis(scn.economics, kpis, until_s - warmup_s))
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))

@@ -6,6 +6,8 @@
                          [--set key.path=value ...] [--events none|summary|full]
                          [--bus local] [--progress auto|always|never]
     factory validate SCENARIO [--set key.path=value ...]
+    factory campaign FILE [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]
+                          [--replications N] [--until T] [--only POINT:REP]
     factory report RESULTS_DIR [--html FILE] [--csv DIR] [--quiet]
 
 Exit codes: 0 success, 2 invalid input (one line ``error: FILE:LINE: field: message``),
@@ -26,6 +28,7 @@ from typing import Any, NoReturn, TextIO
 
 from ._version import __version__
 from .api import RunResult, run
+from .campaign import command as campaign_command
 from .cells.queues import ModelError
 from .reports.kpis import message_summary
 from .reports.report import ReportError, format_tables, load_report, report_tables, write_csv, write_html
@@ -90,6 +93,8 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("scenario", metavar="SCENARIO")
     v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
+    campaign_command.add_parser(sub)
+
     rep = sub.add_parser("report", help="tables, CSV files and an HTML page of a run or campaign folder")
     rep.add_argument("results_dir", metavar="RESULTS_DIR", help="a run folder (summary.json) or a campaign folder")
     rep.add_argument("--html", metavar="FILE", help="write a self-contained HTML report to FILE")
@@ -110,6 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _validate(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "campaign":
+            return campaign_command.main(args)
     except (ScenarioError, _BadArgument, ReportError) as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2

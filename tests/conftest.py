@@ -38,3 +38,19 @@ def run_toml() -> Callable[..., factory.RunResult]:
         return factory.run(_scenario(body, until, warmup), **kw)
 
     return run
+
+
+@pytest.fixture
+def data() -> Path:
+    """The data files of the campaign tests (tests/campaign/data)."""
+    return ROOT / "tests" / "campaign" / "data"
+
+
+@pytest.fixture
+def campaign_copy(tmp_path: Path) -> Path:
+    """tests/campaign/data/basic.toml in tmp_path, its scenario path made absolute (so it can be edited)."""
+    scenario = (ROOT / "scenarios" / "two_machines.toml").as_posix()
+    text = (ROOT / "tests" / "campaign" / "data" / "basic.toml").read_text()
+    path = tmp_path / "basic.toml"
+    path.write_text(text.replace("../../../scenarios/two_machines.toml", scenario))
+    return path

@@ -35,8 +35,11 @@ from ..cells.source import ScheduleEntry
 from ..cim.computers import COMPUTER_KINDS, CrashConfig
 from ..cim.machine_files import ProgramConfig
 from ..config import Config, DocType
+from ..faults.registry import FAULT_KINDS, NoParams
+from ..faults.spec import FaultSpec, TriggerConfig
 from ..network.topology import AreaConfig, LinkConfig, NetworkConfig, OutageConfig
 from ..sim.distributions import Distribution
+from .economics import EconomicsConfig
 from .product import ProductConfig
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
 
@@ -57,6 +60,7 @@ SUBTABLES: tuple[type[Config], ...] = (
     FeederConfig,
     PlaceConfig,
     CrashConfig,
+    TriggerConfig,
     AreaConfig,
     LinkConfig,
     OutageConfig,
@@ -170,6 +174,17 @@ def render_reference() -> str:
         "The product data files (bill of materials, options, process plan, machine files); "
         "their columns are described in docs/bandit.md.",
     )
+    lines += _table(FaultSpec, "`[[faults]]`", "An injected fault; see docs/faults.md for the kinds and their effects.")
+    lines += _table(EconomicsConfig, "`[economics]`", "The robot investment valued with the run; see docs/reports.md.")
+    lines += ["## Fault kinds", "", "| kind | target | effect |", "|---|---|---|"]
+    for name in sorted(FAULT_KINDS):
+        kind = FAULT_KINDS[name]
+        lines.append(f"| `{name}` | {kind.target} | {kind.description} |")
+    lines.append("")
+    for name in sorted(FAULT_KINDS):
+        model = FAULT_KINDS[name].params_model
+        if model is not NoParams:
+            lines += _table(model, f"`params` of `{name}`")
     lines += ["## Sub-tables", ""]
     for model in SUBTABLES:
         lines += _table(model, model.doc_title)
