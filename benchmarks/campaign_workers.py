@@ -13,7 +13,7 @@ and its dependencies) and writing one Parquet file per replication.
 
 Run from the repository root::
 
-    python benchmarks/campaign_workers.py                  # 6 replications
+    python benchmarks/campaign_workers.py                  # 10 replications
     python benchmarks/campaign_workers.py --replications 10 --until 4h
 """
 
@@ -52,7 +52,7 @@ def timed(path: Path, workers: int, out: Path) -> tuple[float, pd.DataFrame]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
-    parser.add_argument("--replications", type=int, default=6, help="replications (default 6)")
+    parser.add_argument("--replications", type=int, default=10, help="replications (default 10)")
     parser.add_argument("--until", default="8h", help="horizon of each replication (default 8h)")
     parser.add_argument("--workers", type=int, default=2, help="workers of the pool (default 2)")
     args = parser.parse_args(argv)

@@ -32,6 +32,7 @@ from typing import Any, NoReturn, TextIO
 
 import pandas as pd
 
+from ..reports.statistics import paired_comparison, summarize
 from ..scenario.errors import ScenarioError
 from .runner import run_campaign
 from .store import ResultStore
@@ -165,43 +166,11 @@ def summary_table(df: pd.DataFrame, baseline: str, confidence: float = 0.95) -> 
     if "mission" in ok:
         ok["mission"] = ok["mission"].astype("Float64").astype(float)
     metrics = [m for m in metrics if m != "mission" or ok["mission"].notna().any()]
-    try:
-        from ..reports.statistics import paired_comparison, summarize
-    except ImportError:  # pragma: no cover - statistics not installed
-        return _summarize_fallback(ok, metrics, confidence), pd.DataFrame()
     summary = summarize(ok, ["point_index", "point"], metrics, confidence)
     paired = pd.DataFrame()
     if ok["point"].nunique() > 1 and baseline in set(ok["point"]):
         paired = paired_comparison(ok, baseline=baseline, metrics=metrics, confidence=confidence)
     return summary, paired
-
-
-def _summarize_fallback(ok: pd.DataFrame, metrics: list[str], confidence: float) -> pd.DataFrame:
-    """LOCAL FALLBACK (when factory.reports.statistics is missing): t-based intervals."""
-    from scipy import stats
-
-    rows: list[dict[str, Any]] = []
-    for (index, point), group in ok.groupby(["point_index", "point"], sort=True):
-        for m in metrics:
-            x = pd.to_numeric(group[m]).dropna().to_numpy(dtype=float)
-            n = len(x)
-            mean = float(x.mean()) if n else math.nan
-            std = float(x.std(ddof=1)) if n > 1 else math.nan
-            hw = float(stats.t.ppf(0.5 + confidence / 2, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
-            rows.append(
-                {
-                    "point_index": index,
-                    "point": point,
-                    "metric": m,
-                    "mean": mean,
-                    "half_width": hw,
-                    "low": mean - hw,
-                    "high": mean + hw,
-                    "n": n,
-                    "std": std,
-                }
-            )
-    return pd.DataFrame(rows)
 
 
 def _cell(mean: float, hw: float) -> str:

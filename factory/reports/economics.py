@@ -41,7 +41,6 @@ from fractions import Fraction
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import optimize
 
 __all__ = [
     "DEPRECIATION_METHODS",
@@ -324,6 +323,8 @@ def internal_rate_of_return(cash_flows: Sequence[float] | NDArray[np.float64]) -
 
     def f(r: float) -> float:
         return net_present_value(r, flows)
+
+    from scipy import optimize  # imported when needed
 
     values = np.array([f(r) for r in grid])
     roots: list[float] = [float(r) for r, v in zip(grid, values, strict=True) if v == 0.0]

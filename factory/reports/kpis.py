@@ -22,6 +22,7 @@ import pandas as pd
 __all__ = [
     "MESSAGE_COLUMNS",
     "SHARE_COLUMNS",
+    "STATES",
     "STATION_COLUMNS",
     "fault_kpis",
     "line_kpis",
@@ -47,7 +48,8 @@ MESSAGE_COLUMNS = (
     "link",
 )
 
-_STATES = (
+#: The eight equipment states (the ``<state>_s`` columns of the raw station rows), in display order.
+STATES = (
     "productive",
     "setup",
     "starved",
@@ -182,7 +184,7 @@ def station_table(raw: pd.DataFrame, span_s: float) -> pd.DataFrame:
     for col in ("parts_in", "parts_out", "parts_scrapped"):
         out[col] = df[col].astype(int)
     core = {"station", "path", "kind", "servers", "observed_s", "queue_area", "wait_sum_s", "waits"}
-    core |= {f"{s}_s" for s in _STATES} | set(STATION_COLUMNS)
+    core |= {f"{s}_s" for s in STATES} | set(STATION_COLUMNS)
     for col in df.columns:
         if col not in core and col not in out.columns:
             out[col] = df[col]

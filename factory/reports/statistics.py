@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
 
 __all__ = [
     "CI_COLUMNS",
@@ -98,6 +97,8 @@ def _as_1d(values: ArrayLike, name: str = "values") -> NDArray[np.float64]:
 
 
 def _t_quantile(confidence: float, df: int) -> float:
+    from scipy import stats  # imported when needed: it costs half a second
+
     return float(stats.t.ppf(0.5 + confidence / 2.0, df))
 
 
@@ -294,6 +295,8 @@ def replications_needed(values: ArrayLike, half_width: float, confidence: float 
     if ok(n0):
         return n0
     # t > z, so the normal-theory n is a lower bound of the answer.
+    from scipy import stats
+
     z = float(stats.norm.ppf(0.5 + confidence / 2.0))
     lo = max(n0, math.ceil((z * s / half_width) ** 2) - 1)  # not ok(lo): invariant of the bisection
     hi = max(lo + 1, 2 * lo)

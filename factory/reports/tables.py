@@ -17,6 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .kpis import STATES
+from .oee import SIX_BIG_LOSSES
+
 __all__ = [
     "MAX_TEXT_ROWS",
     "STATES",
@@ -29,17 +32,6 @@ __all__ = [
     "write_csv",
 ]
 
-#: The eight equipment states, in display order.
-STATES = (
-    "productive",
-    "setup",
-    "starved",
-    "blocked",
-    "down-waiting-repair",
-    "down-in-repair",
-    "scheduled-down",
-    "off-shift",
-)
 
 #: stations.csv column holding the share of each state.
 STATE_COLUMNS: Mapping[str, str] = {
@@ -93,12 +85,7 @@ def is_share(name: str) -> bool:
             "performance",
             "quality",
             "oee",
-            "breakdowns",
-            "setup_adjustments",
-            "small_stops",
-            "reduced_speed",
-            "startup_rejects",
-            "production_rejects",
+            *SIX_BIG_LOSSES,
             "mission_share",
         )
     )

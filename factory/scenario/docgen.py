@@ -178,8 +178,8 @@ def render_reference() -> str:
     lines += _table(EconomicsConfig, "`[economics]`", "The robot investment valued with the run; see docs/reports.md.")
     lines += ["## Fault kinds", "", "| kind | target | effect |", "|---|---|---|"]
     for name in sorted(FAULT_KINDS):
-        kind = FAULT_KINDS[name]
-        lines.append(f"| `{name}` | {kind.target} | {kind.description} |")
+        fault_kind = FAULT_KINDS[name]
+        lines.append(f"| `{name}` | {fault_kind.target} | {fault_kind.description} |")
     lines.append("")
     for name in sorted(FAULT_KINDS):
         model = FAULT_KINDS[name].params_model
