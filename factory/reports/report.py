@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 import pandas as pd
 
 from .availability import availability_table
@@ -46,7 +47,7 @@ from .campaign import (
     mission_reliability,
 )
 from .oee import line_oee, oee_bottleneck, oee_table, oee_waterfall
-from .statistics import paired_comparison, summarize
+from .statistics import mser, mser_warmup, paired_comparison, replications_needed, summarize
 from .tables import (
     MAX_TEXT_ROWS,
     STATE_COLUMNS,
@@ -178,6 +179,8 @@ class RunReport:
         availability: failures, uptime, downtime, availability, MTBF and MTTR per station (s).
         oee: the OEE table per station (fractions).
         line_oee: the line's OEE figures.
+        warmup: the MSER-5 warm-up suggestion for the line's WIP and throughput series
+            (``metric, intervals, batch_size, suggested_warmup_s, configured_warmup_s, at_limit``).
         waterfall: the OEE waterfall of ``waterfall_station`` (``step, value, start, end``).
         notes: what could not be shown, and why.
     """
@@ -194,6 +197,7 @@ class RunReport:
     availability: pd.DataFrame
     oee: pd.DataFrame
     line_oee: dict[str, Any] = field(default_factory=dict)
+    warmup: pd.DataFrame = field(default_factory=pd.DataFrame)
     waterfall: pd.DataFrame = field(default_factory=pd.DataFrame)
     waterfall_station: str = ""
     notes: list[str] = field(default_factory=list)
@@ -212,6 +216,34 @@ class RunReport:
     def warmup_s(self) -> float:
         """End of the warm-up, s."""
         return float(self.summary["warmup_s"])
+
+
+def _warmup_table(line: pd.DataFrame, configured_s: float) -> pd.DataFrame:
+    """MSER-5 (MSER-1 for series under 20 intervals) on the whole line series, from t = 0:
+    the warm-up it suggests for the mean WIP and the throughput, next to the one used."""
+    columns = ["metric", "intervals", "batch_size", "suggested_warmup_s", "configured_warmup_s", "at_limit"]
+    rows = []
+    for metric in ("wip_mean", "throughput_per_hour"):
+        if metric not in line.columns:
+            continue
+        values = pd.to_numeric(line[metric], errors="coerce").to_numpy(dtype=float)
+        n = int(np.isfinite(values).sum())
+        batch = 5 if n >= 20 else 1
+        if n < 2 * batch:
+            continue
+        times = line.index.to_numpy(dtype=float)
+        result = mser(values[np.isfinite(values)], batch)
+        rows.append(
+            {
+                "metric": metric,
+                "intervals": n,
+                "batch_size": batch,
+                "suggested_warmup_s": mser_warmup(times, values, batch),
+                "configured_warmup_s": configured_s,
+                "at_limit": bool(result.at_limit),
+            }
+        )
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _kpi_table(kpis: Mapping[str, Any]) -> pd.DataFrame:
@@ -286,6 +318,9 @@ def _load_run(folder: Path) -> RunReport:
 
     states = _compute(folder, "station states (stations.csv)", lambda: _states_table(stations))
     line = _compute(folder, "the line time series (timeseries.parquet)", lambda: _line_series(timeseries))
+    warmup = _compute(
+        folder, "the warm-up suggestion", lambda: _warmup_table(line, float(summary.get("warmup_s", 0.0)))
+    )
     lead = _compute(folder, "lead times (parts.parquet)", lambda: _lead_times(parts, warmup_s, until_s))
     has_states = not events.empty and "kind" in events.columns and bool((events["kind"] == "state").any())
     if has_states:
@@ -323,6 +358,7 @@ def _load_run(folder: Path) -> RunReport:
         stations=stations,
         states=states,
         line=line,
+        warmup=warmup,
         lead_times=lead,
         intervals=intervals,
         bottleneck=shares,
@@ -368,7 +404,8 @@ class CampaignReport:
         factors: design factors (columns of the rows).
         baseline: the baseline design point (name).
         status: per point: replications found, ok and failed.
-        kpi_means: per point and KPI: mean, CI half-width, low, high, n, std (``summarize``).
+        kpi_means: per point and KPI: mean, CI half-width, low, high, n, std (``summarize``), and
+            ``replications_for_5pct``: replications needed for a half width of 5 % of the mean.
         paired: per non-baseline point and KPI: mean difference to the baseline with its CI.
         fault_loss: per point with faults: throughput lost against its fault-free twin (1/h and %).
         fault_costs: per point with faults and metric: extra downtime (min), its cost ($/yr) and
@@ -484,6 +521,9 @@ def _load_campaign(folder: Path, confidence: float = 0.95) -> CampaignReport:
     kpi_means = _compute(
         folder, "KPI means", lambda: _unit_column(_ordered(summarize(ok, ["point"], metrics, confidence), order))
     )
+    kpi_means["replications_for_5pct"] = _compute(
+        folder, "replications needed", lambda: _replications_for(ok, kpi_means, 0.05, confidence)
+    )
     if baseline in set(ok["point"]) and len(set(ok["point"])) > 1 and metrics:
         paired = _compute(
             folder,
@@ -532,6 +572,22 @@ def _load_campaign(folder: Path, confidence: float = 0.95) -> CampaignReport:
         confidence=confidence,
         notes=notes,
     )
+
+
+def _replications_for(ok: pd.DataFrame, means: pd.DataFrame, relative: float, confidence: float) -> list[float]:
+    """Per row of ``means``: replications needed for a half width of ``relative`` x |mean|
+    (from the replications' standard deviation); NaN where the mean is 0 or n < 2."""
+    out: list[float] = []
+    for point, metric, mean, n in zip(means["point"], means["metric"], means["mean"], means["n"], strict=True):
+        values = pd.to_numeric(ok.loc[ok["point"] == point, metric], errors="coerce").dropna().to_numpy(dtype=float)
+        if n < 2 or not math.isfinite(mean) or mean == 0 or len(values) < 2:
+            out.append(math.nan)
+            continue
+        if float(np.std(values, ddof=1)) == 0.0:
+            out.append(float(len(values)))
+            continue
+        out.append(float(replications_needed(values, relative * abs(mean), confidence)))
+    return out
 
 
 def _unit_column(table: pd.DataFrame) -> pd.DataFrame:
@@ -595,6 +651,7 @@ def report_tables(report: RunReport | CampaignReport) -> dict[str, pd.DataFrame]
             "oee": report.oee.reset_index(),
             "bottleneck": report.bottleneck.reset_index(),
             "throughput": line[keep],
+            "warmup": report.warmup.copy(),
         }
     points = []
     for p in report.manifest.get("points") or []:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 from scipy.stats import binomtest
 
 import factory
@@ -33,7 +34,7 @@ from factory.reports.report import (
     report_tables,
     write_csv,
 )
-from factory.reports.statistics import paired_comparison, summarize
+from factory.reports.statistics import paired_comparison, replications_needed, summarize
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -225,6 +226,13 @@ def test_campaign_means_equal_summarize(campaign_dir: Path) -> None:
     status = report.status.set_index("point")
     assert status.loc["fast|node", "failed"] == 1 and status.loc["slow|none", "ok"] == REPLICATIONS
     assert got.loc[("slow|none", "lead_time_mean_s"), "unit"] == "s"
+    # replications for a half width of 5 % of the mean: the t-based formula, from the sample's std
+    values = ok.loc[ok["point"] == "slow|none", "wip_mean"].to_numpy(dtype=float)
+    row = got.loc[("slow|none", "wip_mean")]
+    need = int(row["replications_for_5pct"])
+    assert need == replications_needed(values, 0.05 * abs(values.mean()))
+    t = stats.t.ppf(0.975, need - 1)
+    assert t * values.std(ddof=1) / np.sqrt(need) <= 0.05 * abs(values.mean()) or need == len(values)
 
 
 def test_campaign_paired_and_fault_loss(campaign_dir: Path) -> None:
@@ -351,3 +359,40 @@ def test_module_command(run_dir: Path, tmp_path: Path) -> None:
     )
     assert bad.returncode == 2
     assert bad.stderr.strip().count("\n") == 0 and bad.stderr.startswith("error: ")
+
+
+@pytest.mark.timeout(120)
+def test_the_warmup_suggestion_finds_a_known_transient(tmp_path: Path) -> None:
+    """200 parts at t = 0 in front of an M/M/1 queue at load 0.5: the backlog drains at
+    1/30 - 1/60 = 1/60 parts/s, about 200 x 60 s = 3.3 h; MSER-5 on the hourly WIP series
+    must cut about there, and not in a run without the burst."""
+    body = """
+[scenario]
+name = "burst"
+until = "100h"
+[results]
+interval = "1h"
+[[sources]]
+name = "burst"
+part = "w"
+schedule = [{ at = "0s", qty = 200 }]
+to = "m1"
+[[sources]]
+name = "in"
+part = "w"
+interarrival = { dist = "exponential", mean = "60s" }
+to = "m1"
+[[stations]]
+name = "m1"
+process = { dist = "exponential", mean = "30s" }
+to = "out"
+[[sinks]]
+name = "out"
+"""
+    factory.run(factory.loads_scenario(body), seed=2).save(tmp_path / "burst")
+    warm = report_tables(load_report(tmp_path / "burst"))["warmup"].set_index("metric")
+    assert 2 * 3600 <= warm.loc["wip_mean", "suggested_warmup_s"] <= 8 * 3600
+    steady = body.replace('schedule = [{ at = "0s", qty = 200 }]', 'schedule = [{ at = "0s", qty = 1 }]')
+    factory.run(factory.loads_scenario(steady), seed=2).save(tmp_path / "steady")
+    calm = report_tables(load_report(tmp_path / "steady"))["warmup"].set_index("metric")
+    assert calm.loc["wip_mean", "suggested_warmup_s"] <= 5 * 3600  # at most one batch of 5 intervals
