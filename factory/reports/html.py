@@ -459,6 +459,12 @@ def run_report_html(data: RunReport) -> str:
     flow = _safe_plot(lambda: _plot_throughput(data), "throughput", notes)
     if not data.lead_times.empty:
         flow += _safe_plot(lambda: _plot_lead_time(data), "lead-time", notes)
+    if not data.warmup.empty:
+        flow += (
+            "<p>Warm-up suggested by MSER-5 (White 1997) on the line series from t = 0, next to the "
+            "warm-up used; <i>at_limit</i> means the run is too short to trust it.</p>"
+            + _table(tables["warmup"], "table-warmup")
+        )
     sections.append(("flow", "Throughput and lead time", flow))
     states = ""
     if not data.states.empty:
@@ -642,6 +648,20 @@ def campaign_report_html(data: CampaignReport) -> str:
         sections.append(
             ("faults", "Throughput lost to faults", loss + _table(tables["fault_loss"], "table-fault-loss"))
         )
+    if not data.fault_costs.empty or not data.detection.empty:
+        body = ""
+        if not data.fault_costs.empty:
+            body += (
+                "<p>Extra station downtime (and its cost, with an economics table) of each fault set "
+                f"against its fault-free twin, paired over replications, {conf} intervals.</p>"
+                + _table(tables["fault_costs"], "table-fault-costs")
+            )
+        if not data.detection.empty:
+            body += (
+                "<p>Faults injected in the window and those the control system raised an alarm about "
+                "while they were in effect.</p>" + _table(tables["fault_detection"], "table-fault-detection")
+            )
+        sections.append(("fault-costs", "Downtime and detection", body))
     if not data.mission.empty:
         mission = _safe_plot(lambda: _plot_mission(data), "mission", notes)
         sections.append(("missions", "Mission reliability", mission + _table(tables["mission"], "table-mission")))
