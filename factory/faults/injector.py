@@ -138,7 +138,7 @@ class FaultInjector:
         fired = [0]
 
         def on_event(kind_: str, entity: str, part: int, info: str) -> None:
-            if fired[0] >= spec.occurrences or not matches(trig.entity, entity):
+            if fired[0] >= spec.occurrences or (trig.entity is not None and not matches(trig.entity, entity)):
                 return
             fired[0] += 1
             n = fired[0]

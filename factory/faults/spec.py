@@ -53,7 +53,7 @@ class TriggerConfig(Config):
     doc_title = "fault trigger"
 
     event: str = Field(description="Kind of event in the event log (`fail`, `crash`, `link-down`, `fault`, ...).")
-    entity: str = Field("*", description="Path or glob of the entity that logs it (default any).")
+    entity: str | None = Field(None, description="Path or glob of the entity that logs it (default: any entity).")
     delay: Seconds = Field(0.0, description="Time from the event to the fault, seconds.")
 
 
@@ -96,6 +96,8 @@ class FaultSpec(Config):
             raise config_error("no start given (expected `at`, `every` or `trigger`)", sub="at")
         if self.trigger is not None and (self.every is not None or self.at is not None):
             raise config_error("`trigger` cannot be combined with `at` or `every`", sub="trigger")
+        if self.count is not None and self.count > 1 and self.every is None and self.trigger is None:
+            raise config_error("more than one occurrence needs `every` or `trigger` (expected count = 1)", sub="count")
         if self.every is not None and not self.every.mean > 0:
             raise config_error("mean time between faults is 0 (expected mean > 0)", sub="every")
         model = FAULT_KINDS[self.kind].params_model

@@ -281,3 +281,27 @@ def test_no_fault_no_change(root) -> None:
     assert base.digest() == late.digest()
     assert late.faults.empty
     assert np.isnan(late.kpis["fault_detect_mean_s"])
+
+
+def test_a_trigger_without_entity_fires_on_any_and_counts(run_toml) -> None:
+    body = LINE.format(
+        m1='failures = { ttf = { dist = "exponential", mean = "2h" }, ttr = "10m" }',
+        faults='[[faults]]\nname = "after-any-repair"\nkind = "station-breakdown"\ntarget = "cells/m2"\n'
+        'trigger = { event = "repair" }\ncount = 3\nduration = "1m"',
+    )
+    res = run_toml(body, until="2d")
+    repairs = res.events[(res.events["kind"] == "repair") & res.events["entity"].str.startswith("cells/m1/")]
+    first = float(repairs["time_s"].iloc[0])
+    # the first repair of m1 starts it; then the repair ending each 1-minute fault of m2
+    # is itself a repair event, so the next follows it, until count = 3 is reached
+    assert res.faults["start_s"].tolist() == pytest.approx([first, first + 60.0, first + 120.0], abs=1e-9)
+
+
+def test_several_occurrences_need_a_recurrence(scenario) -> None:
+    with pytest.raises(factory.ScenarioError, match=r"faults\[0\]\.count: more than one occurrence"):
+        scenario(
+            LINE.format(
+                m1="",
+                faults='[[faults]]\nkind = "station-breakdown"\ntarget = "cells/m1"\nat = "1h"\ncount = 2\nduration = "1m"',
+            )
+        )
