@@ -82,8 +82,11 @@ def _self_contained(text: str) -> None:
 def _check_page(driver: Any, path: Path, figures: tuple[str, ...], shot: Path) -> None:
     from PIL import Image
 
+    from selenium.webdriver.support.ui import WebDriverWait
+
     driver.get(path.as_uri())
-    assert driver.execute_script("return document.readyState") == "complete"
+    # a big page on a busy machine may still be parsing when get() returns
+    WebDriverWait(driver, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
     found = driver.execute_script("return Array.from(document.querySelectorAll('figure.plot')).map(f => f.id)")
     assert list(found) == list(figures)
     for fig in driver.find_elements("css selector", "figure.plot"):
