@@ -81,7 +81,6 @@ def _self_contained(text: str) -> None:
 
 def _check_page(driver: Any, path: Path, figures: tuple[str, ...], shot: Path) -> None:
     from PIL import Image
-
     from selenium.webdriver.support.ui import WebDriverWait
 
     driver.get(path.as_uri())
