@@ -61,14 +61,17 @@ from .sim.recorder import EVENT_LEVELS
 from .sim.simulation import Simulation
 from .sim.timeparse import parse_duration
 
-__all__ = ["RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
+__all__ = ["BUSES", "RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
 
 #: Version of the layout of saved results (docs/results.md).
 RESULTS_SCHEMA_VERSION = 1
 
-_DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic")
+_DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic", "scipy", "eclipse-zenoh")
 
 EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
+
+#: The message buses ``run`` knows.
+BUSES = ("local", "zenoh")
 
 
 def default_interval(until_s: float) -> float:
@@ -129,6 +132,7 @@ class RunResult:
     computers: pd.DataFrame = field(default_factory=pd.DataFrame)
     feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
     faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
+    injections: list[str] = field(default_factory=list)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
 
@@ -170,7 +174,8 @@ class RunResult:
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
         """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
         parts.parquet, components.parquet, messages.parquet, computers.csv,
-        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite) into ``out_dir``.
+        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite, and
+        injections.jsonl after live injection or a replay) into ``out_dir``.
         Each file is written atomically and summary.json last, so a folder with
         summary.json is complete."""
         out = Path(out_dir)
@@ -192,6 +197,9 @@ class RunResult:
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_with(out / "feeders.csv", lambda p: self.feeders.to_csv(p, index=False))
         write_with(out / "faults.csv", lambda p: self.faults.to_csv(p, index=False, float_format="%.10g"))
+        if self.injections:
+            text = "\n".join(self.injections) + "\n"
+            write_text_atomic(out / "injections.jsonl", text)
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
         return out
 
@@ -210,6 +218,12 @@ def run(
     overrides: Sequence[str] = (),
     faults: Sequence[FaultSpec | dict[str, Any]] = (),
     progress: ProgressCallback | None = None,
+    zenoh: Any = None,
+    on_model: Callable[[Model], None] | None = None,
+    allow_inject: bool = False,
+    replay: str | os.PathLike[str] | None = None,
+    pace: float | None = None,
+    poll_s: float = 1.0,
 ) -> RunResult:
     """Build and run a scenario; return its :class:`RunResult`.
 
@@ -218,7 +232,17 @@ def run(
         seed: root seed (default: the scenario's ``seed``).
         until: horizon, seconds or a duration string (default: the scenario's).
         warmup: end of the warm-up (default: the scenario's).
-        bus: message bus of the controllers; ``"local"`` (the only one so far).
+        bus: message bus of the controllers: ``"local"`` (the simulated plant network) or
+            ``"zenoh"`` (the same timing, the bytes over Eclipse Zenoh; same digest).
+        zenoh: :class:`factory.network.zenoh_bus.ZenohOptions` of the zenoh bus
+            (default: a private unix socket, no scouting).
+        on_model: called with the built model before the run starts.
+        allow_inject: apply faults published on the run's injection key (zenoh bus only),
+            at poll instants every ``poll_s`` simulated seconds, journaled (``injections``).
+        replay: a journal (injections.jsonl of an earlier run): apply its faults at the
+            same instants instead; the run has the same digest as the journaled one.
+        pace: hold the run to this many simulated seconds per wall second (to watch, to inject).
+        poll_s: poll period of live or replayed injections, simulated seconds.
         events: events kept: ``none``, ``summary`` or ``full`` (default: the scenario's).
         overrides: ``key.path=value`` changes, applied when ``scenario`` is a path.
         faults: more faults, scheduled after the scenario's own ``[[faults]]`` (specs, or
@@ -235,8 +259,8 @@ def run(
         scn = scenario
     else:
         scn = load(scenario, overrides)
-    if bus != "local":
-        raise ValueError(f"bus {bus!r} is not available (expected 'local')")
+    if bus not in BUSES:
+        raise ValueError(f"bus {bus!r} is not available (expected one of: {', '.join(BUSES)})")
     root_seed = scn.meta.seed if seed is None else seed
     if isinstance(root_seed, bool) or not isinstance(root_seed, int) or root_seed < 0:
         raise ValueError(f"seed must be a whole number >= 0, got {root_seed!r}")
@@ -253,12 +277,54 @@ def run(
     extra = _fault_specs(scn, faults)
 
     sim = Simulation(root_seed, events=level)
-    model = build(scn, sim, faults=extra)
-    t0 = time.perf_counter()
-    sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
-    sim.finish()
-    wall = time.perf_counter() - t0
-    return _result(model, scn, root_seed, until_s, warmup_s, wall)
+    factory_of_bus = None
+    if bus == "zenoh":
+        from .network.zenoh_bus import ZenohBus, ZenohOptions
+
+        options = zenoh if zenoh is not None else ZenohOptions()
+
+        def factory_of_bus(sim: Simulation, network: Any, run: str) -> Any:
+            return ZenohBus(sim, network, run, options)
+
+    if allow_inject and bus != "zenoh":
+        raise ValueError("allow_inject needs the zenoh bus (injections arrive over zenoh)")
+    journal = None
+    if replay is not None:
+        from .faults.live import load_journal
+
+        poll_s, journal = load_journal(replay)
+    model = build(scn, sim, bus=factory_of_bus, faults=extra)
+    try:
+        live = None
+        if allow_inject or journal is not None or pace is not None:
+            from .faults.live import LiveFaults
+
+            def validate(table: dict[str, Any]) -> FaultSpec:
+                try:
+                    return _fault_specs(scn, [table])[0]
+                except ScenarioError as exc:
+                    raise ValueError(f"{exc.field}: {exc.message}") from None
+
+            live = LiveFaults(sim, model.injector(), validate, poll_s=poll_s, replay=journal, pace=pace)
+            if allow_inject and model.bus is not None:
+                model.bus.on_inject = live.offer  # type: ignore[attr-defined]
+        if on_model is not None:
+            on_model(model)
+        t0 = time.perf_counter()
+        sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
+        sim.finish()
+        wall = time.perf_counter() - t0
+        result = _result(model, scn, root_seed, until_s, warmup_s, wall)
+        if live is not None:
+            result.injections = live.journal_lines()
+            result.kpis["injections_applied"] = live.n_applied
+            result.kpis["injections_malformed"] = live.n_malformed
+        if model.bus is not None and hasattr(model.bus, "n_refused"):
+            result.kpis["injections_refused"] = model.bus.n_refused
+        return result
+    finally:
+        if model.bus is not None:
+            model.bus.close()
 
 
 def _fault_specs(scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]]) -> tuple[FaultSpec, ...]:

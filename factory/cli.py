@@ -5,6 +5,10 @@
     factory run SCENARIO [--seed N] [--until T] [--warmup T] [--out DIR] [--json]
                          [--set key.path=value ...] [--events none|summary|full]
                          [--bus local] [--progress auto|always|never]
+    factory run ... --bus zenoh [--zenoh-listen ENDPOINT] [--zenoh-config FILE]
+                    [--allow-inject] [--replay JOURNAL] [--pace X]
+    factory watch --connect ENDPOINT [KEYEXPR] [--count N] [--timeout S]
+    factory inject --connect ENDPOINT [--run RUN] FAULT
     factory validate SCENARIO [--set key.path=value ...]
     factory campaign FILE [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]
                           [--replications N] [--until T] [--only POINT:REP]
@@ -30,6 +34,7 @@ from ._version import __version__
 from .api import RunResult, run
 from .campaign import command as campaign_command
 from .cells.queues import ModelError
+from .faults.live import JournalError
 from .reports.kpis import message_summary
 from .reports.report import ReportError, format_tables, load_report, report_tables, write_csv, write_html
 from .scenario.errors import ScenarioError
@@ -81,7 +86,24 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="events kept in the results",
     )
-    r.add_argument("--bus", choices=("local",), default="local", help="message bus of the controllers")
+    r.add_argument(
+        "--bus",
+        choices=("local", "zenoh"),
+        default="local",
+        help="message bus of the controllers: local, or zenoh (the bytes over Eclipse Zenoh; same digest)",
+    )
+    r.add_argument(
+        "--zenoh-listen",
+        metavar="ENDPOINT",
+        default=None,
+        help="endpoint the zenoh hub listens on (default: a private unix socket), e.g. tcp/127.0.0.1:7447",
+    )
+    r.add_argument("--zenoh-config", metavar="FILE", default=None, help="a zenoh configuration file for the hub")
+    r.add_argument("--allow-inject", action="store_true", help="apply faults published with `factory inject`")
+    r.add_argument("--replay", metavar="JOURNAL", default=None, help="apply the faults of an injections.jsonl")
+    r.add_argument(
+        "--pace", type=float, default=None, metavar="X", help="hold the run to X simulated seconds per wall second"
+    )
     r.add_argument(
         "--progress",
         choices=("auto", "always", "never"),
@@ -94,6 +116,21 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     campaign_command.add_parser(sub)
+
+    w = sub.add_parser("watch", help="print the messages of a running zenoh simulation as JSON lines")
+    w.add_argument("--connect", required=True, metavar="ENDPOINT", help="the simulation's zenoh endpoint")
+    w.add_argument("keyexpr", nargs="?", default="factory/**", metavar="KEYEXPR", help="only messages on these keys")
+    w.add_argument("--count", type=int, default=None, metavar="N", help="stop after N lines")
+    w.add_argument("--timeout", type=float, default=None, metavar="S", help="stop after S seconds without a line")
+
+    inj = sub.add_parser("inject", help="inject a fault into a running zenoh simulation (--allow-inject)")
+    inj.add_argument("--connect", required=True, metavar="ENDPOINT", help="the simulation's zenoh endpoint")
+    inj.add_argument("--run", default=None, metavar="RUN", help="the run's key (default: whichever run the hub serves)")
+    inj.add_argument(
+        "fault",
+        metavar="FAULT",
+        help='a fault as JSON, e.g. \'{"kind": "station-breakdown", "target": "cells/R01", "duration": "10m"}\'',
+    )
 
     rep = sub.add_parser("report", help="tables, CSV files and an HTML page of a run or campaign folder")
     rep.add_argument("results_dir", metavar="RESULTS_DIR", help="a run folder (summary.json) or a campaign folder")
@@ -117,6 +154,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _report(args)
         if args.command == "campaign":
             return campaign_command.main(args)
+        if args.command == "watch":
+            return _watch(args)
+        if args.command == "inject":
+            return _inject(args)
     except (ScenarioError, _BadArgument, ReportError) as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
@@ -143,6 +184,41 @@ def _duration_arg(flag: str, value: str | None) -> float | None:
     if s < 0:
         raise _BadArgument(f"{flag}: got {value!r} (expected a duration >= 0)")
     return s
+
+
+def _watch(args: argparse.Namespace) -> int:
+    from .network.zenoh_tools import watch
+
+    try:
+        stats = watch(args.connect, args.keyexpr, sys.stdout, count=args.count, timeout_s=args.timeout)
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # zenoh.ZError: no simulation at that endpoint
+        raise _BadArgument(f"--connect: cannot connect to {args.connect} ({_first_line(exc)})") from None
+    if stats.missed:
+        sys.stderr.write(f"watch: {stats.missed} lines missed (the watcher was slower than the run)\n")
+    return 0
+
+
+def _inject(args: argparse.Namespace) -> int:
+    from .network.zenoh_tools import inject
+
+    try:
+        fault = json.loads(args.fault)
+    except json.JSONDecodeError as exc:
+        raise _BadArgument(f"FAULT: not JSON ({exc.msg} at column {exc.colno})") from None
+    if not isinstance(fault, dict):
+        raise _BadArgument("FAULT: expected a JSON object with kind, target and duration")
+    try:
+        inject(args.connect, fault, args.run)
+    except Exception as exc:  # zenoh.ZError: no simulation at that endpoint
+        raise _BadArgument(f"--connect: cannot connect to {args.connect} ({_first_line(exc)})") from None
+    return 0
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).split(" at /")[0].strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -187,6 +263,26 @@ def _run(args: argparse.Namespace) -> int:
             f"--warmup: {format_duration(start)} is not before until {format_duration(horizon)}"
             " (expected warmup < until)"
         )
+    zenoh_options = None
+    if args.bus == "zenoh":
+        from .network.zenoh_bus import ZenohOptions
+
+        zenoh_options = ZenohOptions(
+            listen=args.zenoh_listen, config_file=args.zenoh_config, allow_inject=args.allow_inject
+        )
+    elif args.zenoh_listen or args.zenoh_config or args.allow_inject:
+        raise _BadArgument("--zenoh-listen, --zenoh-config and --allow-inject need --bus zenoh")
+    if args.pace is not None and not args.pace > 0:
+        raise _BadArgument(f"--pace: got {args.pace} (expected simulated seconds per wall second > 0)")
+    if args.replay is not None and not os.path.isfile(args.replay):
+        raise _BadArgument(f"--replay: no such file {args.replay!r} (expected an injections.jsonl)")
+
+    def announce(model: Any) -> None:
+        endpoint = getattr(model.bus, "endpoint", None)
+        if endpoint is not None:
+            sys.stderr.write(f"zenoh: run {model.bus.run} listening on {endpoint}\n")
+            sys.stderr.flush()
+
     bar = _Progress(sys.stderr, args.progress)
     try:
         res = run(
@@ -197,7 +293,14 @@ def _run(args: argparse.Namespace) -> int:
             bus=args.bus,
             events=args.events,
             progress=bar.update if bar.enabled else None,
+            zenoh=zenoh_options,
+            on_model=announce,
+            allow_inject=args.allow_inject,
+            replay=args.replay,
+            pace=args.pace,
         )
+    except JournalError as exc:
+        raise _BadArgument(f"--replay: {exc}") from None
     finally:
         bar.close()
     if args.out is not None:

@@ -175,6 +175,19 @@ class FaultInjector:
             injected.done.callbacks.append(over)
         return row
 
+    def inject_now(self, spec: FaultSpec, name: str) -> list[FaultRow]:
+        """Apply ``spec`` to every target it matches, now (a fault injected from outside).
+
+        Raises:
+            FaultError: the target matches nothing the kind can hit.
+        """
+        kind = FAULT_KINDS[spec.kind]
+        targets = resolve(self.sim, spec.target, kind)
+        if not targets:
+            raise FaultError("target", f"{spec.target!r} matches no {kind.target}")
+        params = spec.parsed_params()
+        return [self._inject(spec, name, kind, target, params, 1) for target in targets]
+
     def done(self, row: FaultRow) -> simpy.Event:
         """An event that fires when ``row``'s effect is over."""
         ev = self.sim.event()

@@ -193,7 +193,9 @@ class Bus:
             due.sort(key=lambda hp: (hp[0].source, hp[0].seq))
         log = self.sim.recorder.log
         cache = self._decoded
+        receive, delivered = self.receive, self.delivered
         for header, payload in due:
+            payload = receive(header, payload)
             message = cache.get(payload)
             if message is None:
                 message = decode(payload)
@@ -202,7 +204,19 @@ class Bus:
                         cache.clear()
                     cache[payload] = message
             log("deliver", header.dest, -1, f"{header.type} {header.source}#{header.seq}")
+            delivered(header, payload, now)
             self.handlers[header.dest](Delivery(header, message, now))
+
+    def receive(self, header: Header, payload: bytes) -> bytes:
+        """Hook: the bytes the receiver gets for ``header`` (a transport that moves them for
+        real returns what it moved; the default, the bytes sent)."""
+        return payload
+
+    def delivered(self, header: Header, payload: bytes, now: float) -> None:
+        """Hook: called for every delivery, before the handler (telemetry)."""
+
+    def close(self) -> None:
+        """Release what the transport holds (sessions, sockets); the default holds nothing."""
 
     # -- results -------------------------------------------------------------
     def columns(self) -> dict[str, list[Any]]:

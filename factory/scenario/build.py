@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import simpy
@@ -19,7 +20,7 @@ from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
 from .schema import Scenario
 
-__all__ = ["Model", "build"]
+__all__ = ["BusFactory", "Model", "build", "run_key"]
 
 
 @dataclass
@@ -38,6 +39,12 @@ class Model:
     def node(self, name: str) -> Node:
         """The node called ``name``."""
         return self.nodes[name]
+
+    def injector(self) -> FaultInjector:
+        """The model's fault injector (made now, with an empty schedule, if it has none)."""
+        if self.faults is None:
+            self.faults = FaultInjector(self.sim, (), {"crews": self.crews, "network": self.network})
+        return self.faults
 
 
 def _with_supplier_quality(cfg: NodeConfig, ppm: dict[str, float]) -> NodeConfig:
@@ -58,18 +65,29 @@ def _with_supplier_quality(cfg: NodeConfig, ppm: dict[str, float]) -> NodeConfig
     return cfg.model_copy(update=changes) if changes else cfg
 
 
-def _run_key(name: str) -> str:
+def run_key(name: str) -> str:
+    """The run's name in bus keys: the scenario name with anything but letters, digits, _ and - made -."""
     return re.sub(r"[^A-Za-z0-9_-]+", "-", name).strip("-") or "run"
 
 
-def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None, faults: tuple[FaultSpec, ...] = ()) -> Model:
+#: Makes the bus of a model: ``factory(sim, network, run key)``.
+BusFactory = Callable[[Simulation, PlantNetwork, str], Bus]
+
+
+def build(
+    scenario: Scenario,
+    sim: Simulation,
+    bus: Bus | BusFactory | None = None,
+    faults: tuple[FaultSpec, ...] = (),
+) -> Model:
     """Create and wire every node and computer of ``scenario`` on ``sim`` and start them.
 
     Nodes are created, connected and started in file order (sources, stations,
     sinks), then the computers, so the model is the same for the same scenario.
-    A scenario with computers gets a plant network and a bus (``bus``, or a
-    :class:`LocalBus` over the network). The scenario's fault schedule, then
-    ``faults``, are scheduled by a :class:`FaultInjector` once everything runs.
+    A scenario with computers gets a plant network and a bus (``bus``, or the one
+    ``bus(sim, network, run key)`` makes, or a :class:`LocalBus` over the network).
+    The scenario's fault schedule, then ``faults``, are scheduled by a
+    :class:`FaultInjector` once everything runs.
     """
     crews = RepairCrews(sim.env, scenario.crews)
     ctx = BuildContext(
@@ -93,7 +111,12 @@ def build(scenario: Scenario, sim: Simulation, bus: Bus | None = None, faults: t
     if scenario.has_control_system:
         network = PlantNetwork(sim, scenario.network)
         model.network = network
-        model.bus = bus if bus is not None else LocalBus(sim, network, run=_run_key(scenario.name))
+        if bus is None:
+            model.bus = LocalBus(sim, network, run=run_key(scenario.name))
+        elif isinstance(bus, Bus):
+            model.bus = bus
+        else:
+            model.bus = bus(sim, network, run_key(scenario.name))
         cim = CimContext(model.bus, network, nodes, MachineFiles.of(scenario.programs), scenario.product)
         for ccfg in scenario.computers:
             COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]

@@ -1,0 +1,64 @@
+"""The Bandit shift with its messages over Eclipse Zenoh against the local bus, in one run.
+
+``factory.run(scenarios/bandit.toml, seed=1, until="8h", events="none")`` with
+``bus="local"`` (the simulated plant network only) and ``bus="zenoh"`` (the same
+timing, every message's bytes published over zenoh between client sessions of
+the areas through a hub on a private unix socket, admitted only once received),
+taking turns. Prints the wall times (best of ``--reps``), the ratio zenoh /
+local (target <= 2.0), the messages moved, how often the simulation had to wait
+for zenoh, and checks that both runs have the same digest.
+
+Run from the repository root::
+
+    python benchmarks/zenoh_bus.py            # best of 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import factory
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from line_vs_simpy import machine_facts
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
+    parser.add_argument("--reps", type=int, default=3)
+    parser.add_argument("--until", default="8h")
+    args = parser.parse_args(argv)
+    print("\n".join(machine_facts()))
+    scn = factory.load_scenario(ROOT / "scenarios" / "bandit.toml")
+    times: dict[str, list[float]] = {"local": [], "zenoh": []}
+    digests: dict[str, str] = {}
+    waits: list[int] = []
+
+    def keep(model: Any) -> None:
+        keep.bus = model.bus  # type: ignore[attr-defined]
+
+    for rep in range(args.reps):
+        for bus in ("local", "zenoh") if rep % 2 == 0 else ("zenoh", "local"):
+            t0 = time.perf_counter()
+            res = factory.run(scn, seed=1, until=args.until, events="none", bus=bus, on_model=keep)
+            times[bus].append(time.perf_counter() - t0)
+            digests[bus] = res.digest()
+            if bus == "zenoh":
+                waits.append(keep.bus.n_waits)  # type: ignore[attr-defined]
+            print(f"rep {rep + 1}: {bus:5s} {times[bus][-1]:6.2f} s")
+    assert digests["local"] == digests["zenoh"], "zenoh and local digests differ"
+    local, zen = min(times["local"]), min(times["zenoh"])
+    print(f"\nBandit {args.until}: local {local:.2f} s, zenoh {zen:.2f} s, ratio zenoh/local {zen / local:.2f}")
+    print(f"  messages {res.kpis['messages_sent']:,} in the window; waits for zenoh per run {min(waits):,}")
+    print(f"  digests equal: {digests['zenoh'][:16]}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

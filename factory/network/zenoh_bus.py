@@ -1,0 +1,307 @@
+"""The zenoh bus: every message's bytes really travel over Eclipse Zenoh.
+
+:class:`ZenohBus` keeps the simulated plant network for *when* a message
+arrives (latency, bandwidth, cut links, drops: the same model as
+:class:`~factory.network.bus.LocalBus`) and moves *what* arrives over zenoh:
+
+* one **hub** session (a zenoh router) listens on a private endpoint, and every
+  area of the plant network (and the backbone) has its own **client** session
+  connected to it; a controller publishes with the session of its area and
+  receives with the session of its area, so every message crosses two sessions
+  and the hub;
+* a message is published when it is sent, on the key
+  ``factory/<run>/<area>/<receiver>/<message type>``, its payload in the message
+  schema's canonical JSON, its attachment ``[source path, sequence, message id,
+  attempt, receiver path, type, send time]``;
+* the receiver's session puts what arrives into an inbox; when the simulated
+  network says the message has arrived, the bus's admission step takes it from
+  the inbox — waiting (in wall-clock time) only if zenoh has not delivered it
+  yet — and decodes what came over zenoh. Simulated time never passes a
+  delivery that has not been received. Receivers are fed only from the inbox.
+
+Everything the simulation does is decided by simulated time and the (source,
+sequence) order of the admission step, so a zenoh run has the same digest as the
+local run of the same scenario and seed.
+
+**Safe defaults.** Without options the hub listens only on a unix socket with a
+short private name in the system temp folder; multicast and gossip scouting are
+off; nothing is reachable from another machine unless ``listen`` names another
+endpoint (or a zenoh ``config_file`` says so). :meth:`ZenohBus.close` closes every
+session; ``factory.run`` always calls it (also on errors and Ctrl-C).
+
+**Telemetry.** After each delivery, when a watcher is subscribed, the hub
+publishes one JSON line (simulated time, key, type, source, receiver, payload,
+a running number) on ``factory/<run>/@telemetry`` with congestion control
+*drop*: a slow or stalled watcher loses lines (it can count the gaps in the
+running number), it never slows the simulation.
+
+**Injection.** The hub subscribes to ``factory/<run>/@inject`` (and to
+``factory/@inject``, for whichever run the hub serves); what arrives is handed to :attr:`ZenohBus.on_inject` (see
+:mod:`factory.faults.live`), or refused and logged when injection is not allowed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import logging
+import os
+import secrets
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ..sim.simulation import Simulation
+from .bus import Bus, Header, MessageRecord
+from .topology import BACKBONE, PlantNetwork
+
+__all__ = [
+    "INJECT_KEY",
+    "TELEMETRY_KEY",
+    "ZenohBus",
+    "ZenohOptions",
+    "client_config",
+    "private_endpoint",
+]
+
+log = logging.getLogger(__name__)
+
+#: Key of the telemetry lines of run ``<run>``: ``factory/<run>/@telemetry``.
+TELEMETRY_KEY = "factory/{run}/@telemetry"
+#: Key on which faults are injected into run ``<run>``: ``factory/<run>/@inject``.
+INJECT_KEY = "factory/{run}/@inject"
+
+_UNIX_PATH_MAX = 107  # sun_path holds 108 bytes with the terminating NUL
+_counter = itertools.count()
+
+
+def private_endpoint() -> str:
+    """A fresh unix-socket endpoint with a short name in the system temp folder.
+
+    >>> private_endpoint().startswith("unixsock-stream/")
+    True
+    """
+    tmp = tempfile.gettempdir()
+    if len(tmp) > 60:  # a deep temp folder (some CI runners): fall back to /tmp
+        tmp = "/tmp"
+    path = os.path.join(tmp, f"fz-{os.getpid()}-{next(_counter)}-{secrets.token_hex(3)}.sock")
+    if len(path.encode()) > _UNIX_PATH_MAX:
+        raise ValueError(f"unix socket path {path!r} is longer than {_UNIX_PATH_MAX} bytes")
+    return f"unixsock-stream/{path}"
+
+
+@dataclass(frozen=True)
+class ZenohOptions:
+    """How the zenoh bus connects.
+
+    Attributes:
+        listen: endpoint the hub listens on (default: a private unix socket, see
+            :func:`private_endpoint`); e.g. ``tcp/127.0.0.1:7447``.
+        config_file: a zenoh configuration file for the hub (JSON5); the bus still
+            switches scouting off unless the file turns it on explicitly.
+        allow_inject: accept faults published on the injection key.
+        wait_s: wall-clock seconds to wait for a message zenoh has not delivered
+            when the simulation needs it, before the run fails.
+    """
+
+    listen: str | None = None
+    config_file: str | None = None
+    allow_inject: bool = False
+    wait_s: float = 30.0
+
+
+def _base_config(mode: str, config_file: str | None = None) -> Any:
+    import zenoh
+
+    conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
+    conf.insert_json5("mode", json.dumps(mode))
+    if not config_file:
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        conf.insert_json5("scouting/gossip/enabled", "false")
+    conf.insert_json5("open/return_conditions/declares", "false")
+    return conf
+
+
+def client_config(connect: str) -> Any:
+    """A zenoh configuration of a client session connected only to ``connect`` (no scouting)."""
+    conf = _base_config("client")
+    conf.insert_json5("connect/endpoints", json.dumps([connect]))
+    conf.insert_json5("listen/endpoints", "[]")
+    return conf
+
+
+class ZenohBus(Bus):
+    """A bus whose messages travel over zenoh (see the module docstring)."""
+
+    def __init__(
+        self, sim: Simulation, network: PlantNetwork, run: str = "run", options: ZenohOptions | None = None
+    ) -> None:
+        import zenoh
+
+        super().__init__(sim, run)
+        self.network = network
+        self.options = options or ZenohOptions()
+        self.endpoint = self.options.listen or private_endpoint()
+        #: Called with the bytes of each injection that arrives (set by the fault framework).
+        self.on_inject: Callable[[bytes], None] | None = None
+        self.n_refused = 0
+        self.n_waits = 0
+        self.n_published = 0
+        self.n_telemetry = 0
+        self._zenoh = zenoh
+        self._block = zenoh.CongestionControl.BLOCK
+        self._drop = zenoh.CongestionControl.DROP
+        self._cv = threading.Condition()
+        self._inbox: dict[tuple[str, int], bytes] = {}
+        self._dropped: set[tuple[str, int]] = set()
+        self._area_of: dict[str, str] = {}
+        self._sessions: dict[str, Any] = {}
+        self._subscribers: list[Any] = []
+        self._publishers: dict[tuple[str, str, str], Any] = {}
+        self._closed = False
+        hub_conf = _base_config("router", self.options.config_file)
+        hub_conf.insert_json5("listen/endpoints", json.dumps([self.endpoint]))
+        self.hub = zenoh.open(hub_conf)
+        try:
+            areas = [*sorted(network.config.areas), BACKBONE]
+            for area in areas:
+                session = zenoh.open(client_config(self.endpoint))
+                self._sessions[area] = session
+                key = f"factory/{run}/{area}/**"
+                self._subscribers.append(session.declare_subscriber(key, self._received))
+            self._telemetry = self.hub.declare_publisher(TELEMETRY_KEY.format(run=run), congestion_control=self._drop)
+            for key in (INJECT_KEY.format(run=run), "factory/@inject"):
+                self._subscribers.append(self.hub.declare_subscriber(key, self._injection))
+        except BaseException:
+            self.close()
+            raise
+        log.info("zenoh bus of run %s listening on %s", run, self.endpoint)
+
+    # -- zenoh threads -------------------------------------------------------
+    def _received(self, sample: Any) -> None:
+        att = sample.attachment
+        if att is None:
+            return
+        try:
+            source, seq = json.loads(att.to_bytes())[:2]
+            key = (str(source), int(seq))
+        except (ValueError, TypeError):
+            log.warning("zenoh: a message without a valid attachment on %s was ignored", sample.key_expr)
+            return
+        payload = sample.payload.to_bytes()
+        with self._cv:
+            if key in self._dropped:
+                self._dropped.discard(key)
+                return
+            self._inbox[key] = payload
+            self._cv.notify_all()
+
+    def _injection(self, sample: Any) -> None:
+        data = sample.payload.to_bytes()
+        if not self.options.allow_inject or self.on_inject is None:
+            self.n_refused += 1
+            log.warning("zenoh: injection refused (run started without --allow-inject): %r", data[:200])
+            return
+        self.on_inject(data)
+
+    # -- transport -----------------------------------------------------------
+    def area(self, path: str) -> str:
+        """The area (or ``backbone``) of the host of ``path``."""
+        area = self._area_of.get(path)
+        if area is None:
+            area = self.network.area_of(self.hosts[path])
+            self._area_of[path] = area
+        return area
+
+    def zenoh_key(self, header: Header) -> str:
+        """``factory/<run>/<area>/<receiver>/<type>``."""
+        name = header.dest.rsplit("/", 1)[-1]
+        return f"factory/{self.run}/{self.area(header.dest)}/{name}/{header.type}"
+
+    def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
+        attachment = json.dumps(
+            [header.source, header.seq, header.msg_id, header.attempt, header.dest, header.type, header.sent_s],
+            separators=(",", ":"),
+        ).encode()
+        route = (header.source, header.dest, header.type)
+        pub = self._publishers.get(route)
+        if pub is None:  # one publisher per (sender, receiver, type): declared once, reused
+            session = self._sessions[self.area(header.source)]
+            pub = session.declare_publisher(self.zenoh_key(header), congestion_control=self._block)
+            self._publishers[route] = pub
+        pub.put(payload, attachment=attachment)
+        self.n_published += 1
+        self.network.transmit(
+            self.hosts[header.source],
+            self.hosts[header.dest],
+            size,
+            lambda: self.arrive(header, b"", record, sole=True),
+            lambda link: self._lost(header, record, link),
+        )
+
+    def _lost(self, header: Header, record: MessageRecord, link: str) -> None:
+        key = (header.source, header.seq)
+        with self._cv:
+            if self._inbox.pop(key, None) is None:
+                self._dropped.add(key)
+        self.lost(record, link)
+
+    def receive(self, header: Header, payload: bytes) -> bytes:
+        """The bytes that came over zenoh for ``header`` (waiting for them if need be)."""
+        key = (header.source, header.seq)
+        with self._cv:
+            data = self._inbox.pop(key, None)
+            if data is not None:
+                return data
+            self.n_waits += 1
+            deadline = time.monotonic() + self.options.wait_s
+            while key not in self._inbox:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise RuntimeError(
+                        f"zenoh: {header.type} {header.source}#{header.seq} to {header.dest} did not arrive "
+                        f"within {self.options.wait_s:g} s"
+                    )
+                self._cv.wait(left)
+            return self._inbox.pop(key)
+
+    def delivered(self, header: Header, payload: bytes, now: float) -> None:
+        """Telemetry of one delivery (only while someone watches)."""
+        if self._telemetry.matching_status.matching:  # type: ignore[attr-defined]
+            self.n_telemetry += 1
+            line = {
+                "n": self.n_telemetry,
+                "t_s": now,
+                "key": self.zenoh_key(header),
+                "type": header.type,
+                "source": header.source,
+                "dest": header.dest,
+                "payload": json.loads(payload),
+            }
+            self._telemetry.put(json.dumps(line, separators=(",", ":")))
+
+    # -- life cycle ----------------------------------------------------------
+    def close(self) -> None:
+        """Undeclare everything and close every session (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        for sub in [*self._publishers.values(), *self._subscribers]:
+            try:
+                sub.undeclare()
+            except Exception:  # pragma: no cover - closing anyway
+                log.debug("zenoh: undeclare failed", exc_info=True)
+        for session in self._sessions.values():
+            session.close()
+        hub = getattr(self, "hub", None)
+        if hub is not None:
+            hub.close()
+
+    def __enter__(self) -> ZenohBus:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
