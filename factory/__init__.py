@@ -10,6 +10,7 @@ The public API::
     df = factory.run_campaign("scenarios/campaigns/robot_roi.toml", workers=2)  # one row per replication
 """
 
+from . import urpp  # noqa: F401  (registers the URPP's fault kinds: every kind is known once factory is imported)
 from ._version import __version__
 from .api import RESULTS_SCHEMA_VERSION, RunResult, run
 from .campaign import CampaignError, load_campaign, run_campaign

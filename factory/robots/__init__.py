@@ -1,0 +1,45 @@
+"""Robot sub-simulations (pure numpy/scipy/pymunk, no SimPy): kinematics, models, calibration,
+cameras, gripping, peg-in-hole insertion.
+
+Modules: :mod:`~factory.robots.kinematics` (DH / Hayati / 6-parameter chains, FK, Jacobian, IK),
+:mod:`~factory.robots.models` (PUMA 560, T3-776), :mod:`~factory.robots.calibration` (Circle Point Analysis,
+PEF/OEF, revised Newton-Raphson compensation), :mod:`~factory.robots.camera` (DLT, stereo),
+:mod:`~factory.robots.gripping` (a two-finger gripper in pymunk: passive, slip and shear control),
+:mod:`~factory.robots.insertion` (quasi-static peg-in-hole with a remote center compliance, Whitney).
+"""
+
+from factory.robots import calibration, camera, gripping, insertion, kinematics, models
+from factory.robots.calibration import Identification, calibrate, compensate, identify
+from factory.robots.camera import Camera, StereoRig, dlt_calibrate, triangulate
+from factory.robots.gripping import GripResult, grip_trial
+from factory.robots.insertion import SEED_CASE, InsertionResult, insert
+from factory.robots.kinematics import IKError, Link, SerialRobot, SingularConfigurationError
+from factory.robots.models import puma560, t3_776
+
+__all__ = [
+    "SEED_CASE",
+    "Camera",
+    "GripResult",
+    "IKError",
+    "Identification",
+    "InsertionResult",
+    "Link",
+    "SerialRobot",
+    "SingularConfigurationError",
+    "StereoRig",
+    "calibrate",
+    "calibration",
+    "camera",
+    "compensate",
+    "dlt_calibrate",
+    "grip_trial",
+    "gripping",
+    "identify",
+    "insert",
+    "insertion",
+    "kinematics",
+    "models",
+    "puma560",
+    "t3_776",
+    "triangulate",
+]
