@@ -13,6 +13,7 @@
     factory campaign FILE [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]
                           [--replications N] [--until T] [--only POINT:REP]
     factory report RESULTS_DIR [--html FILE] [--csv DIR] [--quiet]
+    factory urpp latency [--ports N] [--switching vct|saf] [--load START:STOP:STEP] [--json]
 
 Exit codes: 0 success, 2 invalid input (one line ``error: FILE:LINE: field: message``),
 1 unexpected failure, 130 interrupted.
@@ -30,6 +31,7 @@ import time
 from collections.abc import Sequence
 from typing import Any, NoReturn, TextIO
 
+from . import cli_urpp
 from ._version import __version__
 from .api import RunResult, run
 from .campaign import command as campaign_command
@@ -116,6 +118,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     campaign_command.add_parser(sub)
+    cli_urpp.add_parser(sub)
 
     w = sub.add_parser("watch", help="print the messages of a running zenoh simulation as JSON lines")
     w.add_argument("--connect", required=True, metavar="ENDPOINT", help="the simulation's zenoh endpoint")
@@ -154,11 +157,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _report(args)
         if args.command == "campaign":
             return campaign_command.main(args)
+        if args.command == "urpp":
+            return cli_urpp.main(args)
         if args.command == "watch":
             return _watch(args)
         if args.command == "inject":
             return _inject(args)
-    except (ScenarioError, _BadArgument, ReportError) as exc:
+    except (ScenarioError, _BadArgument, ReportError, cli_urpp.UsageError) as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
     except ModelError as exc:
