@@ -13,6 +13,12 @@ that runs empty starves the robot until it is refilled. Every placement is an op
 ``placement_ppm`` per million placements go wrong, and defective components
 from the supplier make the unit defective too. Which lots went into which unit
 is recorded in the components table (the genealogy).
+
+With a ``robot_model`` (see :mod:`factory.cells.robotics`) the placement defects
+come only from the robot's sub-simulations: a component whose placement error
+(from the as-built kinematics) exceeds the tolerance, whose insertion fails, or
+that is dropped more often than ``retries`` allows or crushed, is a defective
+placement; re-picks add their grip time. ``placement_ppm`` may then not be given.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from .control import begin_operation
 from .feeders import Feeder, FeederConfig
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import ModelError, Queue
+from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
 from .server import Server
 
 __all__ = ["PlaceConfig", "Placer", "PlacerConfig"]
@@ -58,6 +65,11 @@ class PlacerConfig(EquipmentConfig):
     )
     places: list[PlaceConfig] = Field(default_factory=list, description="What it places without a controller.")
     placement_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Placements per million that go wrong.")
+    robot_model: RobotModelConfig | None = Field(
+        None,
+        description="Kinematic and gripping sub-simulation of the robot (see *robot model*); the placement "
+        "defects then come from it alone.",
+    )
 
     @model_validator(mode="after")
     def _feeders(self) -> PlacerConfig:
@@ -71,6 +83,12 @@ class PlacerConfig(EquipmentConfig):
         for i, p in enumerate(self.places):
             if p.part not in seen:
                 raise config_error(f"no feeder for part {p.part!r} (expected one in feeders)", sub=f"places.{i}.part")
+        if self.robot_model is not None and self.placement_ppm > 0:
+            raise config_error(
+                "placement_ppm cannot be given with robot_model (placement defects come from its sub-simulation)",
+                sub="placement_ppm",
+            )
+        check_robot_model(self)
         return self
 
 
@@ -93,6 +111,8 @@ class Placer(EquipmentNode):
         self._p_place = config.placement_ppm / 1e6
         self._default = tuple((p.part, p.qty) for p in config.places)
         self.n_placed = 0
+        #: One robot sub-simulation per server when the station has a ``robot_model``.
+        self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
         #: Per server: (part number, lot, units, defective) placed in its last operation.
         self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {s.index: [] for s in self.servers}
 
@@ -108,7 +128,10 @@ class Placer(EquipmentNode):
     def serve(self, server: Server) -> Generator[simpy.Event, Any, None]:
         log = self.sim.recorder.log
         rec = self.sim.recorder
+        sub = self.robot_subsims[server.index] if self.robot_subsims else None
         while True:
+            if sub is not None and sub.pending:
+                yield from sub.prepare(server)
             part = yield from server.acquire(self.queue)
             server.part = part
             recipe = yield from begin_operation(self, server, part)
@@ -128,7 +151,13 @@ class Placer(EquipmentNode):
                         part.add_defects(bad)
                     duration += sum(self._cycle() for _ in range(qty))
                     n += qty
+                bad_robot = 0
+                if sub is not None:
+                    bad_robot, extra = sub.place(n)
+                    duration += extra
                 ok = yield from server.work(part, duration)
+                if bad_robot:
+                    part.add_defects(bad_robot)
                 if self._p_place > 0:
                     part.add_defects(int(self._quality_rng.binomial(n, self._p_place)))
                 part.opportunities += n
@@ -150,8 +179,13 @@ class Placer(EquipmentNode):
                         rec.component(pn, lot, n, bad, "placed", part.id, self.path)
                         consumed.append((pn, lot, n, bad))
                         part.add_defects(bad)
-                    ok = yield from server.work(part, sum(self._cycle() for _ in range(k)))
-                    bad_place = int(self._quality_rng.binomial(k, self._p_place)) if self._p_place > 0 else 0
+                    duration = sum(self._cycle() for _ in range(k))
+                    bad_robot = 0
+                    if sub is not None:
+                        bad_robot, extra = sub.place(k)
+                        duration += extra
+                    ok = yield from server.work(part, duration)
+                    bad_place = int(self._quality_rng.binomial(k, self._p_place)) if self._p_place > 0 else bad_robot
                     part.add_defects(bad_place)
                     part.opportunities += k
                     self.n_placed += k
@@ -168,8 +202,12 @@ class Placer(EquipmentNode):
         row = super().raw_stats()
         row["placed"] = self.n_placed
         row["refills"] = sum(f.n_refills for f in self.feeders.values())
+        if self.robot_subsims:
+            row.update(robot_stats(self.robot_subsims))
         return row
 
     def reset(self, now: float) -> None:
         super().reset(now)
         self.n_placed = 0
+        for sub in self.robot_subsims:
+            sub.reset(now)

@@ -13,6 +13,14 @@ Gripper faults: with probability ``gripper.misgrip`` a pick fails and costs
 another cycle; with probability ``gripper.drop`` the part is dropped (scrapped)
 and another one of its type is picked. Breakdowns of the arm or gripper are
 failure modes like any other station's.
+
+With a ``robot_model`` (see :mod:`factory.cells.robotics`) every pick runs the
+robot's sub-simulations instead: grip physics (a drop is re-picked up to
+``retries`` times, each re-pick costing its grip time on top of the cycle, then
+the part is scrapped as ``dropped``; a crushed part is scrapped as ``crushed``),
+the placement error of its as-built kinematics and, optionally, the insertion;
+a placement beyond tolerance or a failed insertion makes the unit defective
+(one defect opportunity per placement). ``gripper`` faults may then not be given.
 """
 
 from __future__ import annotations
@@ -21,15 +29,16 @@ from collections.abc import Generator, Mapping
 from typing import Any, Literal
 
 import simpy
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from ..config import Config, Dist, Name, PositiveCount, Probability
+from ..config import Config, Dist, Name, PositiveCount, Probability, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
 from .control import begin_operation
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import ModelError, Queue, TypedQueue
+from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
 from .server import Server
 
 __all__ = ["GripperConfig", "PickConfig", "Robot", "RobotConfig"]
@@ -69,6 +78,20 @@ class RobotConfig(EquipmentConfig):
     process: Dist | None = Field(None, description="Extra work per unit after the picks, seconds.")
     output: Name | None = Field(None, description="Type of the finished unit (default: the base part's type).")
     gripper: GripperConfig = Field(default_factory=GripperConfig, description="Gripper faults (see *gripper*).")
+    robot_model: RobotModelConfig | None = Field(
+        None,
+        description="Kinematic and gripping sub-simulation of the robot (see *robot model*); "
+        "drops, crushes and placement defects then come from it.",
+    )
+
+    @model_validator(mode="after")
+    def _robot_model(self) -> RobotConfig:
+        if self.robot_model is not None and (self.gripper.misgrip > 0 or self.gripper.drop > 0):
+            raise config_error(
+                "gripper faults cannot be given with robot_model (drops come from its grip physics)", sub="gripper"
+            )
+        check_robot_model(self)
+        return self
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
         refs = super().references()
@@ -110,6 +133,8 @@ class Robot(EquipmentNode):
         self._steps: list[tuple[Queue, str | None]] = []
         self.n_dropped = 0
         self.n_misgrips = 0
+        #: One robot sub-simulation per server when the station has a ``robot_model``.
+        self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
 
     def connect(self, nodes: Mapping[str, Node]) -> None:
         super().connect(nodes)
@@ -147,7 +172,10 @@ class Robot(EquipmentNode):
         log = self.sim.recorder.log
         cycle = self._cycle
         output = self.config.output
+        sub = self.robot_subsims[server.index] if self.robot_subsims else None
         while True:
+            if sub is not None and sub.pending:
+                yield from sub.prepare(server)
             base: Part | None = None
             i = 0
             while i < len(self._steps):
@@ -158,12 +186,26 @@ class Robot(EquipmentNode):
                     if self.controller is not None:
                         yield from begin_operation(self, server, part)
                     log("start", server.path, part.id, "")
-                while True:
-                    outcome = self._grip()
-                    ok = yield from server.work(part, cycle())
-                    if not ok or outcome != "misgrip":
-                        break
-                    self.n_misgrips += 1
+                if sub is not None:
+                    res = sub.operate()
+                    ok = yield from server.work(part, cycle() + res.extra_s)
+                    if ok and res.grip != "held":
+                        self.n_dropped += res.grip == "dropped"
+                        self.scrap(part, res.grip)
+                        ok = False
+                    elif ok:
+                        unit = part if base is None else base
+                        unit.opportunities += 1
+                        if res.defect:
+                            unit.add_defects(1)
+                    outcome = "ok"
+                else:
+                    while True:
+                        outcome = self._grip()
+                        ok = yield from server.work(part, cycle())
+                        if not ok or outcome != "misgrip":
+                            break
+                        self.n_misgrips += 1
                 if ok and outcome == "drop":
                     self.n_dropped += 1
                     self.scrap(part, "dropped")
@@ -197,3 +239,14 @@ class Robot(EquipmentNode):
             yield from server.deliver(base, self.router(base))
             self.n_out += 1
             server.part = None
+
+    def raw_stats(self) -> dict[str, Any]:
+        row = super().raw_stats()
+        if self.robot_subsims:
+            row.update(robot_stats(self.robot_subsims))
+        return row
+
+    def reset(self, now: float) -> None:
+        super().reset(now)
+        for sub in self.robot_subsims:
+            sub.reset(now)

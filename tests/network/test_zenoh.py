@@ -124,7 +124,7 @@ def test_a_watcher_sees_every_delivery_after_it_joined() -> None:
 def test_a_stalled_watcher_loses_lines_but_not_the_run() -> None:
     endpoint = private_endpoint()
     result: dict[str, Any] = {}
-    t = _paced_run(endpoint, result, until="1h", warmup="0s", pace=3600.0, events="none")
+    t = _paced_run(endpoint, result, until="1h", warmup="0s", pace=1200.0, events="none")
     _wait_for_socket(endpoint)
     stats = watch(endpoint, "factory/**", _Lines(), timeout_s=2.0, ring=8, stall_s=0.01)
     t.join(60)
@@ -139,7 +139,7 @@ def test_injections_are_validated_applied_journaled_and_replayed(tmp_path: Path)
     endpoint = private_endpoint()
     result: dict[str, Any] = {}
     t = _paced_run(
-        endpoint, result, until="1h", warmup="0s", pace=600.0, allow_inject=True, opts={"allow_inject": True}
+        endpoint, result, until="1h", warmup="0s", pace=300.0, allow_inject=True, opts={"allow_inject": True}
     )
     _wait_for_socket(endpoint)
     inject(endpoint, {"kind": "station-breakdown", "target": "cells/R01", "duration": "10m"}, settle_s=0.3)
@@ -174,7 +174,7 @@ def test_injections_are_validated_applied_journaled_and_replayed(tmp_path: Path)
 def test_without_allow_inject_injections_are_refused() -> None:
     endpoint = private_endpoint()
     result: dict[str, Any] = {}
-    t = _paced_run(endpoint, result, until="30m", warmup="0s", pace=600.0, events="none")
+    t = _paced_run(endpoint, result, until="30m", warmup="0s", pace=300.0, events="none")
     _wait_for_socket(endpoint)
     inject(endpoint, {"kind": "station-breakdown", "target": "cells/R01", "duration": "10m"}, settle_s=0.3)
     t.join(60)
