@@ -12,6 +12,7 @@ from .assembly import Assembly, AssemblyConfig
 from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
 from .control import DeviceController, Recipe, begin_operation
 from .conveyor import Conveyor, ConveyorConfig
+from .drilling import Drilling, DrillingConfig, InterpolationConfig
 from .failures import (
     CalendarConfig,
     CrewConfig,
@@ -63,6 +64,8 @@ __all__ = [
     "CrewConfig",
     "DeviceController",
     "DowntimeConfig",
+    "Drilling",
+    "DrillingConfig",
     "EquipmentConfig",
     "EquipmentNode",
     "FailureModeConfig",
@@ -71,6 +74,7 @@ __all__ = [
     "GripperConfig",
     "HopperConfig",
     "Inlet",
+    "InterpolationConfig",
     "JamConfig",
     "Machine",
     "MachineConfig",
