@@ -52,7 +52,7 @@ class Element:
         """Whether the element is down (failed and not yet repaired)."""
         return self._down > 0
 
-    def _occupy(self, copy: Copy, leave: float, now: float) -> BufferEntry:
+    def occupy(self, copy: Copy, leave: float, now: float) -> BufferEntry:
         occ = self.occupants
         if len(occ) >= 48:
             occ[:] = [e for e in occ if e.leave > now and not (e.copy.dead or e.copy.done)]
@@ -140,7 +140,7 @@ class LinkElement(Element):
             if used > self.high_water:
                 self.high_water = used
 
-    def _acquire(self, copy: Copy) -> simpy.Event | None:
+    def acquire(self, copy: Copy) -> simpy.Event | None:
         """Take the link and a far-end slot now (``None``) or return the event of the grant."""
         if not self.waiters and self.free_slots > 0 and self.network.env.now >= self._busy_until:
             self._take()
@@ -152,7 +152,7 @@ class LinkElement(Element):
         self._grant()
         return ev
 
-    def _start(self, until: float) -> None:
+    def start(self, until: float) -> None:
         """The granted message has started; its tail leaves the link at ``until`` (s)."""
         self._busy_until = until
         if self.waiters:
@@ -180,17 +180,17 @@ class LinkElement(Element):
             self._wake_for = math.nan
         self._grant()
 
-    def _release(self) -> None:
+    def release(self) -> None:
         """The link is idle now (a worm dropped before its header arrived)."""
         self._busy_until = -_INF
         self._grant()
 
-    def _free_slot(self) -> None:
+    def free_slot(self) -> None:
         """A message has started leaving the far end's buffer."""
         self.free_slots += 1
         self._grant()
 
-    def _cancel_grant(self) -> None:
+    def cancel_grant(self) -> None:
         """Give back a grant that was not used."""
         self._busy_until = -_INF
         if self._bounded:
@@ -210,7 +210,7 @@ class Hold:
     def drop(self) -> None:
         self.refs -= 1
         if self.refs == 0:
-            self.link._free_slot()
+            self.link.free_slot()
 
 
 class Plan:

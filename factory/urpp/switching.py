@@ -311,7 +311,7 @@ class SwitchNetwork:
             child.hold = hold
         for e in parent.entries:
             if e.leave > now:
-                ce = e.elem._occupy(child, e.leave, now)
+                ce = e.elem.occupy(child, e.leave, now)
                 if e is parent.sw_entry:
                     child.sw_entry = ce
         return child
@@ -344,7 +344,7 @@ class SwitchNetwork:
             if link.failed or (nxt is not None and nxt.failed):
                 self._kill(c)
                 return
-            ev = link._acquire(c)
+            ev = link.acquire(c)
             waited = ev is not None
             if ev is not None:
                 c.wait = (ev, link)
@@ -353,7 +353,7 @@ class SwitchNetwork:
                 if c.dead:
                     return
                 if link.failed or (nxt is not None and nxt.failed):
-                    link._cancel_grant()
+                    link.cancel_grant()
                     self._kill(c)
                     return
             now = env.now
@@ -373,14 +373,14 @@ class SwitchNetwork:
                 if c.sw_entry is not None:
                     c.sw_entry.leave = now + t_msg
             end = now + t_msg
-            link._start(end)
-            link._occupy(c, end, now)
+            link.start(end)
+            link.occupy(c, end, now)
             if nxt is None:
                 yield env.timeout(t_msg)
                 if not c.dead:
                     self._deliver(c)
                 return
-            c.sw_entry = nxt._occupy(c, _INF, now)
+            c.sw_entry = nxt.occupy(c, _INF, now)
             c.hold = Hold(link)
             i += 1
             yield env.timeout(step)
@@ -403,7 +403,7 @@ class SwitchNetwork:
             if link.failed or (nxt is not None and nxt.failed):
                 self._kill(c)
                 return
-            ev = link._acquire(c)
+            ev = link.acquire(c)
             waited = ev is not None
             if ev is not None:
                 c.wait = (ev, link)
@@ -412,7 +412,7 @@ class SwitchNetwork:
                 if c.dead:
                     return
                 if link.failed or (nxt is not None and nxt.failed):
-                    link._cancel_grant()
+                    link.cancel_grant()
                     self._kill(c)
                     return
             now = env.now
@@ -425,9 +425,9 @@ class SwitchNetwork:
                 if not waited:
                     c.cut += 1
                     stats.hops_cut_through += 1
-            link._start(_INF)  # held until the releases are known
-            lentry = link._occupy(c, _INF, now)
-            sentry = nxt._occupy(c, _INF, now) if nxt is not None else None
+            link.start(_INF)  # held until the releases are known
+            lentry = link.occupy(c, _INF, now)
+            sentry = nxt.occupy(c, _INF, now) if nxt is not None else None
             held.append((link, now, lentry, sentry))
             if nxt is None:
                 c.worm = None  # from here on the releases are scheduled
@@ -438,7 +438,7 @@ class SwitchNetwork:
                     le.leave = release
                     if se is not None:
                         se.leave = release
-                    lk._start(release)
+                    lk.start(release)
                 yield env.timeout(t_msg)
                 if not c.dead:
                     self._deliver(c)
@@ -485,7 +485,7 @@ class SwitchNetwork:
             c.wait = None
             ev, link = wait
             if ev.triggered:
-                link._cancel_grant()
+                link.cancel_grant()
             else:
                 link.waiters.remove((ev, c))
         hold = c.hold
@@ -494,7 +494,7 @@ class SwitchNetwork:
             hold.drop()
         if c.worm is not None:  # a worm still growing: its links are free at once
             for lk, _, le, se in c.worm:
-                lk._release()
+                lk.release()
                 le.leave = self.env.now
                 if se is not None:
                     se.leave = self.env.now
