@@ -45,7 +45,7 @@ TARGET_CLASSES: dict[str, str] = {
     "feeder": "cells/<station>/feeders/<part number>",
     "link": "network/<link>",
     "computer": "cim/<computer>",
-    "urpp": "urpp/sw/<stage>-<index> or urpp/link/<from>-<to> (URPP network switches and links)",
+    "urpp": "urpp/sw/<stage>-<index>, urpp/link/<from>-<to>, urpp/node/<i> or urpp/version/<task>/<v> (URPP parts)",
 }
 
 

@@ -20,7 +20,7 @@ __all__ = ["URPP_TARGET_CLASS", "UrppLinkFault", "UrppSwitchFault", "register_ur
 #: ``factory.faults.registry.TARGET_CLASSES``).
 URPP_TARGET_CLASS: tuple[str, str] = (
     "urpp",
-    "urpp/sw/<stage>-<index> or urpp/link/<from>-<to> (URPP network switches and links)",
+    "urpp/sw/<stage>-<index>, urpp/link/<from>-<to>, urpp/node/<i> or urpp/version/<task>/<v> (URPP parts)",
 )
 
 

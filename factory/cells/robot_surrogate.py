@@ -1,0 +1,335 @@
+"""Surrogate outcome tables of the robot sub-simulations, built from physics runs and cached on disk.
+
+A station at ``fidelity = "surrogate"`` does not run pymunk or the insertion model per operation: it
+looks its outcome up in a table built once from physics runs on sampled inputs and stored as ``.npz``
+under a cache folder, keyed by the sha256 of the physics parameters (and of the table layout), so every
+run and replication with the same parameters reuses it.
+
+* **Grip table** (:class:`GripTable`): inputs part mass ``m`` (kg), friction ``mu`` and squeeze force
+  ``F`` (N, after wear). Axes: ``m`` and ``F`` on coarse grids spanning their ranges, and the safety
+  factor ``r = 2 mu F / (m (g + a))`` (1 at the Coulomb hold limit) on a fine grid. Along every ``r``
+  line the physics is sampled on a coarse grid and every change of outcome is located by bisection to
+  the fine spacing, so the held / dropped / crushed boundaries are sharp. A query interpolates the
+  one-hot outcomes multilinearly (a probability for each outcome, sampled by the station from its
+  ``outcome`` stream) and the episode duration (s).
+* **Insertion table** (:class:`InsertTable`): inputs the tilt (rad, coarse grid) and the lateral error
+  (mm, fine grid with bisected boundaries); outcome probabilities of success / jam / wedge / miss.
+
+Values outside a table's ranges are clamped to its edge.
+
+>>> import numpy as np
+>>> nodes = np.array([0.0, 1.0, 2.0])
+>>> [(int(i), round(float(w), 2)) for i, w in zip(*_frac(np.array([0.5, 2.5]), nodes))]
+[(0, 0.5), (1, 1.0)]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..atomic import atomic_path
+from ..robots.gripping import GRAVITY_M_S2, grip_trial
+from ..robots.insertion import RCC, Hole, Peg, insert
+
+__all__ = [
+    "GRIP_OUTCOMES",
+    "INSERT_OUTCOMES",
+    "GripSpec",
+    "GripTable",
+    "InsertSpec",
+    "InsertTable",
+    "default_cache_dir",
+    "grip_physics",
+    "insert_physics",
+    "load_or_build",
+    "table_path",
+]
+
+FloatArray = NDArray[np.float64]
+GRIP_OUTCOMES = ("held", "dropped", "crushed")
+INSERT_OUTCOMES = ("success", "jam", "wedge", "miss")
+#: Layout version of the tables (part of the cache key).
+TABLE_VERSION = 1
+#: Coarse physics samples along a bisected axis, and fine nodes of the table along it.
+COARSE = 12
+FINE = 129
+
+
+def default_cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/factory/surrogates``, else ``~/.cache/factory/surrogates``."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "factory" / "surrogates"
+
+
+def _key(kind: str, params: dict[str, Any]) -> str:
+    text = json.dumps(
+        {"kind": kind, "version": TABLE_VERSION, "coarse": COARSE, "fine": FINE, **params}, sort_keys=True
+    )
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class GripSpec:
+    """Physics parameters of the grip episodes and the input ranges of the table (SI units)."""
+
+    mode: str
+    crush_limit_n: float
+    accel_m_s2: float
+    lift_m: float
+    transfer_m: float
+    mass_kg: tuple[float, float]
+    mu: tuple[float, float]
+    force_n: tuple[float, float]
+    n_mass: int = 3
+    n_force: int = 5
+
+    def key(self) -> str:
+        """sha256 of the physics parameters and the table layout."""
+        return _key("grip", asdict(self))
+
+    def g_a(self) -> float:
+        return GRAVITY_M_S2 + self.accel_m_s2
+
+
+@dataclass(frozen=True)
+class InsertSpec:
+    """Physics parameters of the peg-in-hole insertion and the input ranges of the table (mm, rad, N)."""
+
+    peg: Peg
+    hole: Hole
+    rcc: RCC
+    mu: float
+    depth_mm: float
+    max_push_n: float
+    lateral_mm: float
+    tilt_rad: float
+    n_tilt: int = 9
+
+    def key(self) -> str:
+        """sha256 of the physics parameters and the table layout."""
+        return _key("insert", asdict(self))
+
+
+def grip_physics(spec: GripSpec, mass_kg: float, mu: float, force_n: float) -> tuple[int, float]:
+    """One pymunk grip episode: (index into :data:`GRIP_OUTCOMES`, duration s)."""
+    res = grip_trial(
+        mass_kg=mass_kg,
+        mu=mu,
+        force_n=force_n,
+        mode=spec.mode,  # type: ignore[arg-type]
+        crush_limit_n=spec.crush_limit_n,
+        lift_accel_m_s2=spec.accel_m_s2,
+        lift_height_m=spec.lift_m,
+        transfer_m=spec.transfer_m,
+    )
+    return GRIP_OUTCOMES.index(res.outcome), res.duration_s
+
+
+def insert_physics(spec: InsertSpec, lateral_mm: float, tilt_rad: float) -> int:
+    """One quasi-static insertion: index into :data:`INSERT_OUTCOMES`."""
+    res = insert(
+        peg=spec.peg,
+        hole=spec.hole,
+        rcc=spec.rcc,
+        lateral_error_mm=lateral_mm,
+        tilt_rad=tilt_rad,
+        mu=spec.mu,
+        depth_mm=spec.depth_mm,
+        max_push_n=spec.max_push_n,
+    )
+    return INSERT_OUTCOMES.index(res.outcome)
+
+
+def _line(f: Callable[[float], tuple[int, float]], lo: float, hi: float) -> tuple[NDArray[np.int64], FloatArray]:
+    """Outcome codes and values of ``f`` on ``FINE`` nodes of [lo, hi]: coarse samples, bisected changes."""
+    xs = list(np.linspace(lo, hi, COARSE))
+    samples = {x: f(x) for x in xs}
+    tol = (hi - lo) / (FINE - 1) / 2
+    for a, b in itertools.pairwise(xs):
+        ca, cb = samples[a][0], samples[b][0]
+        while ca != cb and b - a > tol:
+            mid = 0.5 * (a + b)
+            samples[mid] = f(mid)
+            if samples[mid][0] == ca:
+                a = mid
+            else:
+                b, cb = mid, samples[mid][0]
+    sx = np.array(sorted(samples))
+    fine = np.linspace(lo, hi, FINE)
+    j = np.clip(np.searchsorted(sx, fine), 1, len(sx) - 1)
+    nearest = np.where(fine - sx[j - 1] <= sx[j] - fine, j - 1, j)
+    codes = np.array([samples[float(sx[i])][0] for i in nearest], dtype=np.int64)
+    vals = np.array([samples[float(sx[i])][1] for i in nearest], dtype=float)
+    return codes, vals
+
+
+def _frac(x: FloatArray, nodes: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+    """Lower node index and weight of the upper node for ``x`` on the uniform grid ``nodes`` (clamped)."""
+    n = len(nodes)
+    if n == 1:
+        return np.zeros(np.shape(x), dtype=np.intp), np.zeros(np.shape(x))
+    t = np.clip((x - nodes[0]) / (nodes[-1] - nodes[0]) * (n - 1), 0.0, n - 1)
+    i = np.minimum(t.astype(np.intp), n - 2)
+    return i, t - i
+
+
+def _interp(table: FloatArray, coords: list[tuple[NDArray[np.intp], FloatArray]]) -> FloatArray:
+    """Multilinear interpolation of ``table`` (axes first, then values) at fractional coordinates."""
+    out: FloatArray | None = None
+    d = len(coords)
+    for corner in range(1 << d):
+        idx = []
+        w: FloatArray = np.ones(np.shape(coords[0][1]))
+        for ax, (i, f) in enumerate(coords):
+            up = (corner >> ax) & 1
+            idx.append(np.minimum(i + up, table.shape[ax] - 1))
+            w = w * (f if up else 1.0 - f)
+        term = table[tuple(idx)] * (w[..., None] if table.ndim > d else w)
+        out = term if out is None else out + term
+    assert out is not None
+    return out
+
+
+class _Table:
+    kind = ""
+    arrays: tuple[str, ...] = ()
+
+    def __init__(self, key: str, **arrays: FloatArray) -> None:
+        self.key = key
+        for name in self.arrays:
+            setattr(self, name, np.asarray(arrays[name], dtype=float))
+
+    def save(self, path: Path) -> None:
+        """Write the table to ``path`` (.npz, atomically)."""
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, key=np.array(self.key), **{n: getattr(self, n) for n in self.arrays})
+
+    @classmethod
+    def load(cls, path: Path, key: str) -> Any:
+        """The table stored at ``path``, or ``None`` if it is missing, unreadable or for another key."""
+        try:
+            with np.load(path) as data:
+                if str(data["key"]) != key:
+                    return None
+                return cls(key, **{n: data[n] for n in cls.arrays})
+        except (OSError, KeyError, ValueError):
+            return None
+
+
+class GripTable(_Table):
+    """Grip outcomes over (mass kg, force N, safety factor r): ``probs`` (n_m, n_f, FINE, 3), ``duration`` (s)."""
+
+    kind = "grip"
+    arrays = ("mass_nodes", "force_nodes", "r_nodes", "probs", "duration", "g_a")
+    mass_nodes: FloatArray
+    force_nodes: FloatArray
+    r_nodes: FloatArray
+    probs: FloatArray
+    duration: FloatArray
+    g_a: FloatArray
+
+    @classmethod
+    def build(cls, spec: GripSpec) -> GripTable:
+        """Run the physics on the sampled inputs of ``spec``."""
+        g_a = spec.g_a()
+        m_nodes = np.linspace(*spec.mass_kg, spec.n_mass if spec.mass_kg[1] > spec.mass_kg[0] else 1)
+        f_nodes = np.linspace(*spec.force_n, spec.n_force if spec.force_n[1] > spec.force_n[0] else 1)
+        r_lo = 2 * spec.mu[0] * spec.force_n[0] / (spec.mass_kg[1] * g_a)
+        r_hi = max(2 * spec.mu[1] * spec.force_n[1] / (spec.mass_kg[0] * g_a), 1.01 * r_lo)
+        probs = np.zeros((len(m_nodes), len(f_nodes), FINE, len(GRIP_OUTCOMES)))
+        dur = np.zeros((len(m_nodes), len(f_nodes), FINE))
+        for a, m in enumerate(m_nodes):
+            for b, force in enumerate(f_nodes):
+
+                def f(r: float, m: float = float(m), force: float = float(force)) -> tuple[int, float]:
+                    return grip_physics(spec, m, r * m * g_a / (2 * force), force)
+
+                codes, vals = _line(f, r_lo, r_hi)
+                probs[a, b, np.arange(FINE), codes] = 1.0
+                dur[a, b] = vals
+        r_nodes = np.linspace(r_lo, r_hi, FINE)
+        return cls(
+            spec.key(),
+            mass_nodes=m_nodes,
+            force_nodes=f_nodes,
+            r_nodes=r_nodes,
+            probs=probs,
+            duration=dur,
+            g_a=np.array(g_a),
+        )
+
+    def lookup(self, mass_kg: FloatArray, mu: FloatArray, force_n: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Outcome probabilities (..., 3) and episode durations (s) at the given inputs (arrays of one shape)."""
+        r = 2 * mu * force_n / (mass_kg * float(self.g_a))
+        coords = [_frac(mass_kg, self.mass_nodes), _frac(force_n, self.force_nodes), _frac(r, self.r_nodes)]
+        return _interp(self.probs, coords), _interp(self.duration, coords)
+
+
+class InsertTable(_Table):
+    """Insertion outcomes over (tilt rad, lateral error mm): ``probs`` (n_tilt, FINE, 4)."""
+
+    kind = "insert"
+    arrays = ("tilt_nodes", "lateral_nodes", "probs")
+    tilt_nodes: FloatArray
+    lateral_nodes: FloatArray
+    probs: FloatArray
+
+    @classmethod
+    def build(cls, spec: InsertSpec) -> InsertTable:
+        """Run the physics on the sampled inputs of ``spec``."""
+        t_nodes = np.linspace(-spec.tilt_rad, spec.tilt_rad, spec.n_tilt)
+        probs = np.zeros((len(t_nodes), FINE, len(INSERT_OUTCOMES)))
+        for a, tilt in enumerate(t_nodes):
+
+            def f(x: float, tilt: float = float(tilt)) -> tuple[int, float]:
+                return insert_physics(spec, x, tilt), 0.0
+
+            codes, _ = _line(f, 0.0, spec.lateral_mm)
+            probs[a, np.arange(FINE), codes] = 1.0
+        return cls(spec.key(), tilt_nodes=t_nodes, lateral_nodes=np.linspace(0.0, spec.lateral_mm, FINE), probs=probs)
+
+    def lookup(self, lateral_mm: FloatArray, tilt_rad: FloatArray) -> FloatArray:
+        """Outcome probabilities (..., 4) at the given lateral errors (mm, >= 0) and tilts (rad)."""
+        return _interp(self.probs, [_frac(tilt_rad, self.tilt_nodes), _frac(lateral_mm, self.lateral_nodes)])
+
+
+#: Tables loaded in this process, by (path, modification time, size): immutable, shared by runs.
+_LOADED: dict[tuple[str, int, int], Any] = {}
+
+
+def load_or_build(spec: GripSpec | InsertSpec, cache_dir: Path | None = None) -> Any:
+    """The table for ``spec`` from ``<cache_dir>/<kind>-<sha256>.npz``; built (and stored) when missing."""
+    cls: type[GripTable] | type[InsertTable] = GripTable if isinstance(spec, GripSpec) else InsertTable
+    key = spec.key()
+    path = (cache_dir or default_cache_dir()) / f"{cls.kind}-{key}.npz"
+    memo: tuple[str, int, int] | None = None
+    if path.exists():
+        st = path.stat()
+        memo = (str(path), st.st_mtime_ns, st.st_size)
+    if memo is not None and memo in _LOADED:
+        return _LOADED[memo]
+    table = cls.load(path, key) if memo is not None else None
+    if table is None:
+        table = cls.build(spec)  # type: ignore[arg-type]
+        table.save(path)
+        st = path.stat()
+        memo = (str(path), st.st_mtime_ns, st.st_size)
+    assert memo is not None
+    _LOADED[memo] = table
+    return table
+
+
+def table_path(spec: GripSpec | InsertSpec, cache_dir: Path | None = None) -> Path:
+    """Where the table of ``spec`` is stored."""
+    kind = "grip" if isinstance(spec, GripSpec) else "insert"
+    return (cache_dir or default_cache_dir()) / f"{kind}-{spec.key()}.npz"
