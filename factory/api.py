@@ -406,6 +406,8 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     kpis["line_oee"] = line_oee(stations)["oee"] if equipment else math.nan
     if scn.economics is not None:
         kpis.update(economics_kpis(scn.economics, kpis, until_s - warmup_s))
+    if model.urpp is not None:
+        kpis.update(model.urpp.kpis(warmup_s))
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
     events = events.astype({"time_s": "float64", "part": "int64"})
     ts = pd.DataFrame(rec.series)

@@ -35,6 +35,7 @@ from ..sim.simulation import Simulation
 from ..sim.states import State
 from .control import begin_operation
 from .feeders import Feeder, FeederConfig
+from .motion import controlled_motion, motion_controller_of
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import ModelError, Queue
 from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
@@ -65,6 +66,15 @@ class PlacerConfig(EquipmentConfig):
     )
     places: list[PlaceConfig] = Field(default_factory=list, description="What it places without a controller.")
     placement_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Placements per million that go wrong.")
+    controller: Name = Field(
+        "local",
+        description="Who computes each motion: `local` (the robot's own controller), or `urpp` "
+        "(the scenario's `[urpp]` computer: a late or split vote stops the robot safely).",
+    )
+    safe_stop_recovery: Dist = Field(
+        default_factory=lambda: Fixed(60.0),
+        description="Time to bring the robot back after a safe stop (a refused motion), seconds.",
+    )
     robot_model: RobotModelConfig | None = Field(
         None,
         description="Kinematic and gripping sub-simulation of the robot (see *robot model*); the placement "
@@ -113,6 +123,9 @@ class Placer(EquipmentNode):
         self.n_placed = 0
         #: One robot sub-simulation per server when the station has a ``robot_model``.
         self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
+        #: The motion controller of ``config.controller`` (None: the robot's own).
+        self.motion = motion_controller_of(self, config.controller, ctx.extras)
+        self._recovery = config.safe_stop_recovery
         #: Per server: (part number, lot, units, defective) placed in its last operation.
         self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {s.index: [] for s in self.servers}
 
@@ -155,6 +168,9 @@ class Placer(EquipmentNode):
                 if sub is not None:
                     bad_robot, extra = sub.place(n)
                     duration += extra
+                if self.motion is not None:  # one control computation per operation (its motion)
+                    wrong = yield from controlled_motion(server, self.motion, self._recovery)
+                    bad_robot += wrong
                 ok = yield from server.work(part, duration)
                 if bad_robot:
                     part.add_defects(bad_robot)

@@ -32,10 +32,12 @@ import simpy
 from pydantic import Field, model_validator
 
 from ..config import Config, Dist, Name, PositiveCount, Probability, config_error
+from ..sim.distributions import Fixed
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
 from .control import begin_operation
+from .motion import controlled_motion, motion_controller_of
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import ModelError, Queue, TypedQueue
 from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
@@ -78,6 +80,15 @@ class RobotConfig(EquipmentConfig):
     process: Dist | None = Field(None, description="Extra work per unit after the picks, seconds.")
     output: Name | None = Field(None, description="Type of the finished unit (default: the base part's type).")
     gripper: GripperConfig = Field(default_factory=GripperConfig, description="Gripper faults (see *gripper*).")
+    controller: Name = Field(
+        "local",
+        description="Who computes each motion: `local` (the robot's own controller), or `urpp` "
+        "(the scenario's `[urpp]` computer: a late or split vote stops the robot safely).",
+    )
+    safe_stop_recovery: Dist = Field(
+        default_factory=lambda: Fixed(60.0),
+        description="Time to bring the robot back after a safe stop (a refused motion), seconds.",
+    )
     robot_model: RobotModelConfig | None = Field(
         None,
         description="Kinematic and gripping sub-simulation of the robot (see *robot model*); "
@@ -135,6 +146,9 @@ class Robot(EquipmentNode):
         self.n_misgrips = 0
         #: One robot sub-simulation per server when the station has a ``robot_model``.
         self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
+        #: The motion controller of ``config.controller`` (None: the robot's own).
+        self.motion = motion_controller_of(self, config.controller, ctx.extras)
+        self._recovery = config.safe_stop_recovery
 
     def connect(self, nodes: Mapping[str, Node]) -> None:
         super().connect(nodes)
@@ -186,6 +200,9 @@ class Robot(EquipmentNode):
                     if self.controller is not None:
                         yield from begin_operation(self, server, part)
                     log("start", server.path, part.id, "")
+                wrong = False
+                if self.motion is not None:  # one control computation per pick-and-place motion
+                    wrong = yield from controlled_motion(server, self.motion, self._recovery)
                 if sub is not None:
                     res = sub.operate()
                     ok = yield from server.work(part, cycle() + res.extra_s)
@@ -196,7 +213,7 @@ class Robot(EquipmentNode):
                     elif ok:
                         unit = part if base is None else base
                         unit.opportunities += 1
-                        if res.defect:
+                        if res.defect or wrong:
                             unit.add_defects(1)
                     outcome = "ok"
                 else:
@@ -206,6 +223,9 @@ class Robot(EquipmentNode):
                         if not ok or outcome != "misgrip":
                             break
                         self.n_misgrips += 1
+                    if ok and wrong and outcome != "drop":  # moved on an undetected wrong result
+                        unit = part if base is None else base
+                        unit.add_defects(1)
                 if ok and outcome == "drop":
                     self.n_dropped += 1
                     self.scrap(part, "dropped")

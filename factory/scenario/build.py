@@ -19,6 +19,7 @@ from ..network.bus import Bus, LocalBus
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
 from .schema import Scenario
+from .urpp import UrppMotion
 
 __all__ = ["BusFactory", "Model", "build", "run_key"]
 
@@ -35,6 +36,7 @@ class Model:
     bus: Bus | None = None
     network: PlantNetwork | None = None
     faults: FaultInjector | None = None
+    urpp: UrppMotion | None = None
 
     def node(self, name: str) -> Node:
         """The node called ``name``."""
@@ -100,6 +102,9 @@ def build(
             "operator_configs": scenario.operators,
         },
     )
+    urpp = UrppMotion(sim, scenario.urpp) if scenario.urpp is not None else None
+    if urpp is not None:
+        ctx.extras["motion_controllers"] = {"urpp": urpp}
     nodes: dict[str, Node] = {}
     ppm = {b.part_number: b.supplier_ppm for b in scenario.product.bom} if scenario.product is not None else {}
     for section, _, cfg in scenario.nodes():
@@ -107,7 +112,7 @@ def build(
         nodes[cfg.name] = cls(sim, _with_supplier_quality(cfg, ppm), ctx)
     for node in nodes.values():
         node.connect(nodes)
-    model = Model(sim, scenario, nodes, crews)
+    model = Model(sim, scenario, nodes, crews, urpp=urpp)
     if scenario.has_control_system:
         network = PlantNetwork(sim, scenario.network)
         model.network = network

@@ -62,6 +62,7 @@ def check(scn: Scenario) -> list[Problem]:
         _check_controlled,
         _check_programs,
         _check_scenario_faults,
+        _check_motion_controllers,
         _check_network,
     ):
         problems.extend(check_fn(scn))
@@ -472,3 +473,13 @@ def check_faults(
 
 def _check_scenario_faults(scn: Scenario) -> Iterator[Problem]:
     yield from check_faults(scn, scn.faults)
+
+
+def _check_motion_controllers(scn: Scenario) -> Iterator[Problem]:
+    """A station whose motions a URPP computes needs the scenario's `[urpp]` table."""
+    for section, i, cfg in scn.nodes():
+        name = getattr(cfg, "controller", "local")
+        if name == "urpp" and scn.urpp is None:
+            yield Problem(section, i, ("controller",), "no [urpp] table in this scenario (expected one, or local)")
+        elif name not in ("local", "urpp"):
+            yield Problem(section, i, ("controller",), f"unknown controller {name!r} (expected local or urpp)")

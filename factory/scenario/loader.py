@@ -96,6 +96,7 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         product=product,
         faults=tuple(validated.faults),  # type: ignore[attr-defined]
         economics=validated.economics,  # type: ignore[attr-defined]
+        urpp=validated.urpp,  # type: ignore[attr-defined]
         path=path,
         sha256=sha256 if sha256 is not None else hashlib.sha256(text.encode()).hexdigest(),
         document=doc,

@@ -27,6 +27,7 @@ from .economics import EconomicsConfig
 from .expand import Origin
 from .locate import Path
 from .product import ProductConfig
+from .urpp import UrppScenarioConfig
 
 __all__ = [
     "DEFAULT_KINDS",
@@ -108,6 +109,7 @@ def scenario_model() -> type[BaseModel]:
     fields["product"] = (ProductConfig | None, Field(None))
     fields["faults"] = (list[FaultSpec], Field(default_factory=list))
     fields["economics"] = (EconomicsConfig | None, Field(None))
+    fields["urpp"] = (UrppScenarioConfig | None, Field(None))
     return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
@@ -131,6 +133,7 @@ class Scenario:
         product: the product data (`[product]`), loaded from its files.
         faults: the fault schedule (`[[faults]]`), in file order.
         economics: the `[economics]` table, if any.
+        urpp: the `[urpp]` table (a URPP as the robots' control computer), if any.
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
         document: the expanded, validated document (plain data).
@@ -150,6 +153,7 @@ class Scenario:
     product: Product | None = None
     faults: tuple[FaultSpec, ...] = ()
     economics: EconomicsConfig | None = None
+    urpp: UrppScenarioConfig | None = None
     path: str = "<memory>"
     sha256: str = ""
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)

@@ -1,0 +1,107 @@
+"""A URPP as the robots' control computer: `[urpp]` and `controller = "urpp"`."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import factory
+from factory.reports.campaign import clopper_pearson
+
+LINE = """
+[[sources]]
+name = "boards"
+part = "board"
+interarrival = "30s"
+to = "r1"
+[[stations]]
+name = "r1"
+kind = "placer"
+index = "2s"
+cycle = "1s"
+places = [{{ part = "A", qty = 3 }}]
+feeders = [{{ part = "A", capacity = 1000000 }}]
+controller = "{controller}"
+safe_stop_recovery = "2m"
+to = "out"
+[[sinks]]
+name = "out"
+[urpp]
+n_ports = 16
+versions = 3
+deadline = "5ms"
+{urpp}
+"""
+
+
+def test_a_fault_free_urpp_computes_every_motion_in_time(run_toml) -> None:
+    res = run_toml(LINE.format(controller="urpp", urpp=""), until="4h")
+    local = run_toml(LINE.format(controller="local", urpp=""), until="4h")
+    k = res.kpis
+    # one control cycle per operation (a board: its motion), all agreed and correct, in time
+    assert k["urpp_cycles"] == res.stations.loc["r1", "placed"] / 3 > 400
+    assert k["urpp_agreed_correct"] == k["urpp_cycles"]
+    assert k["urpp_latency_p99_s"] < 5e-3
+    assert k["parts_out"] == local.kpis["parts_out"] and k["defects_made_shipped"] == 0
+    assert res.stations.loc["r1", "down_share"] == 0.0
+
+
+def test_split_votes_stop_the_robot_safely_at_the_rate_theory_says(run_toml) -> None:
+    """Independent design faults with their own wrong values: a stage has no majority when two or
+    more of its three versions fail, 3q^2 - 2q^3; a cycle of four stages fails when any does."""
+    q = 0.05
+    res = run_toml(LINE.format(controller="urpp", urpp=f"design_fault_probability = {q}"), until="8h", events="summary")
+    k = res.kpis
+    stage = 3 * q**2 - 2 * q**3
+    p_cycle = 1 - (1 - stage) ** 4
+    n, bad = k["urpp_cycles"], k["urpp_no_majority"]
+    low, high = clopper_pearson(bad, n, 0.999)
+    assert low <= p_cycle <= high and bad > 20
+    assert k["urpp_agreed_wrong"] == 0  # distinct wrong values never agree
+    stops = res.events[res.events["kind"] == "safe-stop"]
+    assert len(stops) == bad and set(stops["info"]) == {"no-majority"}
+    # each safe stop keeps the robot down for its 2 minute recovery
+    span = res.until_s - res.warmup_s
+    down = res.stations.loc["r1", "down_share"] * span
+    in_window = (stops["time_s"] >= res.warmup_s).sum()
+    assert down == pytest.approx(120.0 * in_window, abs=120.0 * 2)
+
+
+def test_an_undetected_wrong_result_is_a_placement_defect(run_toml) -> None:
+    """Correlated design faults that share their wrong value out-vote the correct version."""
+    body = LINE.format(
+        controller="urpp",
+        urpp='design_fault_probability = 0.1\ndifficulty = "beta"\ndifficulty_concentration = 0.5\nshared_wrong_value = 1.0',
+    )
+    res = run_toml(body, until="4h")
+    wrong = res.kpis["urpp_agreed_wrong"]
+    assert wrong > 10
+    parts = res.parts
+    # every wrong motion put one defect into a board (no other defect source in this line)
+    assert int(parts["defects"].sum()) == wrong
+    assert res.digest() == run_toml(body, until="4h").digest()
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "message"),
+    [
+        ("n_ports = 12", "urpp.n_ports", "expected a power of 2"),
+        ("versions = 4", "urpp.versions", ""),
+    ],
+)
+def test_invalid_urpp_tables_name_the_field(scenario, change: str, field: str, message: str) -> None:
+    body = LINE.format(controller="urpp", urpp="").replace("n_ports = 16\nversions = 3", change)
+    with pytest.raises(factory.ScenarioError) as err:
+        scenario(body)
+    assert err.value.field == field and message in err.value.message
+    assert err.value.line > 0
+
+
+def test_a_urpp_controller_needs_the_urpp_table(scenario) -> None:
+    body = LINE.format(controller="urpp", urpp="")
+    body = body[: body.index("[urpp]")]
+    with pytest.raises(factory.ScenarioError) as err:
+        scenario(body)
+    assert err.value.field == "stations[0].controller" and "no [urpp] table" in err.value.message
+    assert not math.isnan(err.value.line)
