@@ -51,6 +51,10 @@ class MotionController(Protocol):
         """An event that fires with the :class:`MotionResult` of one control computation."""
         ...
 
+    def alarms(self) -> list[tuple[str, str]]:
+        """What the controller reports to the cell through its local I/O: (code, path) pairs."""
+        ...
+
 
 def motion_controller_of(node: Node, name: str, extras: dict[str, Any]) -> MotionController | None:
     """The motion controller ``name`` of the model (None for ``"local"``).

@@ -26,7 +26,8 @@ production run". Here a cell controller
   of its devices' servers are in each state (``productive``, ``starved``,
   ``down-in-repair``, ...); a device it finds down, or a feeder it finds jammed,
   is raised once as an ``alarm`` (code ``device-down`` or ``feeder-jam``, the
-  path in its text) until it is back.
+  path in its text) until it is back; so is what a device's motion controller
+  reports (a URPP node its diagnosis declared faulty: ``urpp-node-declared``).
 
 A device cannot start an operation until its cell controller has the work
 order's dispatch and the program (it stays *starved* meanwhile): the controller
@@ -161,6 +162,9 @@ class CellController(Computer):
             for feeder in getattr(device, "feeders", {}).values():
                 if feeder.jams:
                     now.add(("feeder-jam", feeder.path))
+            motion = getattr(device, "motion", None)
+            if motion is not None:  # the robot's control computer, read through the local I/O
+                now.update(motion.alarms())
         for code, path in sorted(now - self.alarmed):
             self.send(dest, Alarm(source=self.path, severity="warning", code=code, text=path, t_s=self.sim.now))
         self.alarmed = now

@@ -19,9 +19,11 @@ from ..cells.routes import RouteSpec
 from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
 from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration
+from ..urpp.config import UrppConfig
+from ..urpp.topology import build_esdn
 from .schema import Scenario
 
-__all__ = ["Problem", "check", "check_faults", "fault_targets"]
+__all__ = ["Problem", "check", "check_faults", "fault_targets", "urpp_targets"]
 
 Key = tuple[str | int, ...]
 
@@ -439,7 +441,20 @@ def fault_targets(scn: Scenario) -> dict[str, set[str]]:
     if scn.computers:
         out["link"] = host_links(scn)
     out["computer"] = {f"cim/{c.name}" for c in scn.computers}
+    if scn.urpp is not None:
+        out["urpp"] = urpp_targets(scn.urpp)
     return out
+
+
+def urpp_targets(cfg: UrppConfig) -> set[str]:
+    """The paths of a URPP's switches, links, nodes and versions (what its fault kinds hit)."""
+    graph = build_esdn(cfg.n_ports)
+    paths = {str(d["name"]) for n, d in graph.nodes(data=True) if n[0] == "sw"}
+    paths |= {str(d["name"]) for _, _, d in graph.edges(data=True)}
+    station = cfg.n_ports - 1 if cfg.station_port is None else cfg.station_port
+    paths |= {f"urpp/node/{i}" for i in range(cfg.n_ports) if i != station}
+    paths |= {f"urpp/version/{t.name}/{v}" for t in cfg.tasks for v in range(cfg.versions)}
+    return paths
 
 
 def check_faults(

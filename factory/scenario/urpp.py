@@ -11,9 +11,12 @@ diagnosis and reconfiguration); every robot or placer station with
 * a missed deadline or no majority: the robot stops safely for its
   ``safe_stop_recovery`` and asks again.
 
-The URPP's traffic stays inside its own network (it never enters the plant bus).
-Its KPIs (``urpp_*``) go into summary.json: cycles by outcome, diagnosis events,
-and the latency of the control cycles.
+The URPP's traffic stays inside its own network (it never enters the plant bus);
+only its status reaches the cell controllers, through their local I/O: a cell
+controller's status poll raises a ``urpp-node-declared`` alarm for every node the
+URPP's diagnosis holds faulty (:meth:`UrppMotion.alarms`). Its KPIs (``urpp_*``)
+go into summary.json: cycles by outcome, diagnosis events, and the latency of the
+control cycles and of the messages in its network.
 """
 
 from __future__ import annotations
@@ -55,6 +58,8 @@ URPP_KPIS = (
     "urpp_deadline_miss",
     "urpp_latency_p50_s",
     "urpp_latency_p99_s",
+    "urpp_network_latency_p50_s",
+    "urpp_network_latency_p99_s",
     "urpp_detections",
     "urpp_false_accusations",
     "urpp_reconfigurations",
@@ -89,6 +94,13 @@ class UrppMotion:
         cycle.callbacks.append(answer)
         return done
 
+    def alarms(self) -> list[tuple[str, str]]:
+        """What the URPP reports to the cell controllers through their local I/O:
+        ``("urpp-node-declared", node path)`` for every node its diagnosis holds faulty now."""
+        if self.diagnosis is None:
+            return []
+        return [("urpp-node-declared", f"urpp/node/{j}") for j in sorted(self.diagnosis.declared)]
+
     def kpis(self, warmup_s: float) -> dict[str, Any]:
         """The ``urpp_*`` KPIs over the cycles started in the window."""
         outs = [o for o in self.outcomes if o.started_s >= warmup_s]
@@ -96,6 +108,10 @@ class UrppMotion:
         count = {k: sum(o.outcome == k for o in outs) for k in ("agreed-correct", "agreed-wrong")}
         count |= {k: sum(o.outcome == k for o in outs) for k in ("no-majority", "deadline-miss")}
         diag = self.diagnosis
+        net = np.array(
+            [r.latency_s for r in self.computer.network.records if r.sent_s >= warmup_s and r.delivered],
+            dtype=float,
+        )
         return {
             "urpp_cycles": len(outs),
             "urpp_agreed_correct": count["agreed-correct"],
@@ -104,6 +120,8 @@ class UrppMotion:
             "urpp_deadline_miss": count["deadline-miss"],
             "urpp_latency_p50_s": float(np.percentile(lat, 50)) if len(lat) else math.nan,
             "urpp_latency_p99_s": float(np.percentile(lat, 99)) if len(lat) else math.nan,
+            "urpp_network_latency_p50_s": float(np.percentile(net, 50)) if len(net) else math.nan,
+            "urpp_network_latency_p99_s": float(np.percentile(net, 99)) if len(net) else math.nan,
             "urpp_detections": len(diag.detections) if diag is not None else 0,
             "urpp_false_accusations": diag.false_accusations if diag is not None else 0,
             "urpp_reconfigurations": len(diag.reconfigurations) if diag is not None else 0,

@@ -105,3 +105,40 @@ def test_a_urpp_controller_needs_the_urpp_table(scenario) -> None:
         scenario(body)
     assert err.value.field == "stations[0].controller" and "no [urpp] table" in err.value.message
     assert not math.isnan(err.value.line)
+
+
+@pytest.mark.timeout(300)
+def test_on_the_bandit_line_a_faulty_node_is_diagnosed_and_reported_to_the_cell(root) -> None:
+    """The Bandit robots controlled by a URPP with diagnosis: a permanent wrong-value fault of a
+    node is declared by the diagnosis, its tasks move to a spare, the robots go on, and the
+    cell controllers' status poll raises the alarm (the URPP's status, through the local I/O)."""
+    text = (root / "scenarios" / "bandit.toml").read_text()
+    text = text.replace(
+        '[templates.robot]\nkind = "placer"\n', '[templates.robot]\nkind = "placer"\ncontroller = "urpp"\n'
+    )
+    text += '\n[urpp]\nn_ports = 16\nversions = 3\ndeadline = "5ms"\ndiagnosis = {}\n'
+    scn = factory.loads_scenario(text, str(root / "scenarios" / "bandit.toml"))
+    res = factory.run(
+        scn,
+        until="40m",
+        warmup="0s",
+        faults=[
+            {
+                "kind": "urpp-node",
+                "target": "urpp/node/1",
+                "at": "20m",
+                "duration": "1h",
+                "params": {"persistence": "permanent"},
+            }
+        ],
+    )
+    k = res.kpis
+    assert k["urpp_detections"] >= 1 and k["urpp_false_accusations"] == 0
+    assert k["urpp_reconfigurations"] >= 1
+    # the robots kept working on agreed, correct results: no cycle was lost to the fault
+    assert k["urpp_agreed_wrong"] == 0 and k["urpp_no_majority"] == 0 and k["urpp_deadline_miss"] == 0
+    alarms = res.events[(res.events["kind"] == "alarm") & res.events["info"].str.startswith("urpp-node-declared")]
+    assert len(alarms) >= 1 and set(alarms["info"]) == {"urpp-node-declared:urpp/node/1"}
+    assert 1200.0 < alarms["time_s"].min() <= 1200.0 + 300.0 + 1.0  # the next 5-minute status poll
+    f = res.faults.set_index("target")
+    assert f.loc["urpp/node/1", "detected_by"] in set(alarms["entity"])
