@@ -8,12 +8,13 @@ PEF/OEF, revised Newton-Raphson compensation), :mod:`~factory.robots.camera` (DL
 :mod:`~factory.robots.insertion` (quasi-static peg-in-hole with a remote center compliance, Whitney).
 """
 
-from factory.robots import calibration, camera, gripping, insertion, kinematics, models
+from factory.robots import calibration, camera, gripping, insertion, kinematics, model_file, models
 from factory.robots.calibration import Identification, calibrate, compensate, identify
 from factory.robots.camera import Camera, StereoRig, dlt_calibrate, triangulate
 from factory.robots.gripping import GripResult, grip_trial
 from factory.robots.insertion import SEED_CASE, InsertionResult, insert
 from factory.robots.kinematics import IKError, Link, SerialRobot, SingularConfigurationError
+from factory.robots.model_file import read_model, write_model
 from factory.robots.models import puma560, t3_776
 
 __all__ = [
@@ -38,8 +39,11 @@ __all__ = [
     "insert",
     "insertion",
     "kinematics",
+    "model_file",
     "models",
     "puma560",
+    "read_model",
     "t3_776",
     "triangulate",
+    "write_model",
 ]
