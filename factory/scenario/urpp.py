@@ -63,6 +63,8 @@ URPP_KPIS = (
     "urpp_detections",
     "urpp_false_accusations",
     "urpp_reconfigurations",
+    "urpp_detection_latency_mean_s",
+    "urpp_reconfiguration_mean_s",
 )
 
 
@@ -125,4 +127,13 @@ class UrppMotion:
             "urpp_detections": len(diag.detections) if diag is not None else 0,
             "urpp_false_accusations": diag.false_accusations if diag is not None else 0,
             "urpp_reconfigurations": len(diag.reconfigurations) if diag is not None else 0,
+            "urpp_detection_latency_mean_s": _mean(
+                [diag.detection_latency_s(d) for d in diag.detections] if diag is not None else []
+            ),
+            "urpp_reconfiguration_mean_s": _mean([r.time_s for r in diag.reconfigurations] if diag is not None else []),
         }
+
+
+def _mean(values: list[float]) -> float:
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan

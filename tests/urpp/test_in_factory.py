@@ -135,6 +135,8 @@ def test_on_the_bandit_line_a_faulty_node_is_diagnosed_and_reported_to_the_cell(
     k = res.kpis
     assert k["urpp_detections"] >= 1 and k["urpp_false_accusations"] == 0
     assert k["urpp_reconfigurations"] >= 1
+    # control cycles run when robots move, so a fault is found within the next few motions
+    assert 0 < k["urpp_detection_latency_mean_s"] < 60 and k["urpp_reconfiguration_mean_s"] > 0
     # the robots kept working on agreed, correct results: no cycle was lost to the fault
     assert k["urpp_agreed_wrong"] == 0 and k["urpp_no_majority"] == 0 and k["urpp_deadline_miss"] == 0
     alarms = res.events[(res.events["kind"] == "alarm") & res.events["info"].str.startswith("urpp-node-declared")]
