@@ -39,9 +39,14 @@ from ..faults.registry import FAULT_KINDS, NoParams
 from ..faults.spec import FaultSpec, TriggerConfig
 from ..network.topology import AreaConfig, LinkConfig, NetworkConfig, OutageConfig
 from ..sim.distributions import Distribution
+from ..urpp.config import TaskSpec
+from ..urpp.diagnosis import DiagnosisConfig
+from ..urpp.nodes import NodeConfig as UrppNodeConfig
+from ..urpp.switching import SwitchingConfig
 from .economics import EconomicsConfig
 from .product import ProductConfig
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
+from .urpp import UrppScenarioConfig
 
 __all__ = ["BEGIN", "END", "render_reference", "update_file"]
 
@@ -176,6 +181,19 @@ def render_reference() -> str:
     )
     lines += _table(FaultSpec, "`[[faults]]`", "An injected fault; see docs/faults.md for the kinds and their effects.")
     lines += _table(EconomicsConfig, "`[economics]`", "The robot investment valued with the run; see docs/reports.md.")
+    lines += _table(
+        UrppScenarioConfig,
+        "`[urpp]`",
+        'A URPP as the robots\' control computer (`controller = "urpp"`); see docs/urpp.md.',
+    )
+    urpp_tables: tuple[tuple[type[Config], str], ...] = (
+        (TaskSpec, "`[[urpp.tasks]]`"),
+        (UrppNodeConfig, "`[urpp.node]`"),
+        (SwitchingConfig, "`[urpp.network]`"),
+        (DiagnosisConfig, "`[urpp.diagnosis]`"),
+    )
+    for urpp_model, title in urpp_tables:
+        lines += _table(urpp_model, title)
     lines += ["## Fault kinds", "", "| kind | target | effect |", "|---|---|---|"]
     for name in sorted(FAULT_KINDS):
         fault_kind = FAULT_KINDS[name]

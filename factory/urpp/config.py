@@ -24,7 +24,7 @@ class TaskSpec(Config):
 
     name: Name
     service_s: PositiveSeconds
-    result_bits: PositiveCount = 256
+    result_bits: PositiveCount = Field(256, description="Size of the task's result message, bits.")
 
 
 #: The seed's robot controller pipeline (service times in s, results in bits).
@@ -61,21 +61,44 @@ class UrppConfig(Config):
 
     doc_title = "URPP computer"
 
-    n_ports: PositiveCount = 16
-    versions: PositiveCount = 3
-    spares: Count = 2
+    n_ports: PositiveCount = Field(
+        16, description="Network ports N (a power of 2): one is the station, the rest are processor nodes."
+    )
+    versions: PositiveCount = Field(
+        3, description="n, dissimilar versions of every task (odd, >= 3), each on its own node."
+    )
+    spares: Count = Field(2, description="Spare nodes to which a faulty node's versions move.")
     tasks: list[TaskSpec] = Field(default_factory=lambda: list(ROBOT_PIPELINE))
-    mapping: dict[str, list[int]] | None = None
-    station_port: Count | None = None
-    request_bits: PositiveCount = 128
-    design_fault_probability: Probability = 0.0
-    difficulty: Literal["independent", "beta"] = "independent"
-    difficulty_concentration: PositiveReal = 2.0
-    shared_wrong_value: Probability = 0.0
+    mapping: dict[str, list[int]] | None = Field(
+        None,
+        description="Task name -> the n nodes of its versions (default: consecutive nodes); "
+        "two versions of one task on one node are refused.",
+    )
+    station_port: Count | None = Field(None, description="The station's port (default N - 1).")
+    request_bits: PositiveCount = Field(128, description="Size of the station's request message, bits.")
+    design_fault_probability: Probability = Field(
+        0.0, description="q: probability that a version fails on an input (a software design fault)."
+    )
+    difficulty: Literal["independent", "beta"] = Field(
+        "independent",
+        description="`independent` (every version fails with q) or `beta` "
+        "(Eckhardt-Lee: a difficulty shared by the versions).",
+    )
+    difficulty_concentration: PositiveReal = Field(
+        2.0, description="c of the beta difficulty (a = q c, b = (1 - q) c); smaller is more correlated."
+    )
+    shared_wrong_value: Probability = Field(
+        0.0, description="Probability that the versions failing on one input give the same wrong value."
+    )
     node: NodeConfig = Field(default_factory=NodeConfig)
     network: SwitchingConfig = Field(default_factory=SwitchingConfig)
-    voter: str = "exact-majority"
-    tolerance: Tolerance | None = None
+    voter: str = Field(
+        "exact-majority",
+        description="A registered voter: exact-majority, plurality, consensus, median, formalised-majority.",
+    )
+    tolerance: Tolerance | None = Field(
+        None, description="Tolerance of the median and formalised-majority voters (same unit as the values)."
+    )
     vote_timeout_s: PositiveSeconds = 1.0e-3
 
     @model_validator(mode="after")

@@ -48,6 +48,8 @@ import math
 from dataclasses import dataclass, field
 from functools import partial
 
+from pydantic import Field
+
 from ..config import Config, PositiveCount, PositiveSeconds, Seconds
 from .programs import Plan, UrppComputer, VoteRecord
 
@@ -71,11 +73,17 @@ class DiagnosisConfig(Config):
 
     doc_title = "URPP diagnosis"
 
-    report_bits: PositiveCount = 128
-    report_timeout_s: PositiveSeconds = 2.0e-3
-    readmit_rounds: PositiveCount = 2
-    reconfigure_s: Seconds = 5.0e-4
-    min_versions: PositiveCount = 2
+    report_bits: PositiveCount = Field(128, description="Size of a node's diagnosis report, bits.")
+    report_timeout_s: PositiveSeconds = Field(
+        2.0e-3, description="How long after a cycle's deadline a node waits for the others' reports, seconds."
+    )
+    readmit_rounds: PositiveCount = Field(
+        2, description="Clean rounds in a row after which a declared node is readmitted."
+    )
+    reconfigure_s: Seconds = Field(
+        5.0e-4, description="Time from a verdict until the new mapping takes effect, seconds."
+    )
+    min_versions: PositiveCount = Field(2, description="A group is not degraded below this many versions.")
 
 
 @dataclass

@@ -95,11 +95,14 @@ class NodeConfig(Config):
 
     doc_title = "URPP processor nodes"
 
-    permanent_rate_per_s: Rate = 0.0
-    transient_rate_per_s: Rate = 0.0
-    transient_mean_s: PositiveSeconds = 0.01
-    repair_mean_s: PositiveSeconds = 3600.0
-    effect: Effect = "wrong-value"
+    permanent_rate_per_s: Rate = Field(0.0, description="Rate of permanent faults of a node, 1/s.")
+    transient_rate_per_s: Rate = Field(0.0, description="Rate of transient faults of a node, 1/s.")
+    transient_mean_s: PositiveSeconds = Field(0.01, description="Mean length of a transient fault, seconds.")
+    repair_mean_s: PositiveSeconds = Field(3600.0, description="Mean repair time of a permanent fault, seconds.")
+    effect: Effect = Field(
+        "wrong-value",
+        description="What a faulty node does: `wrong-value` (emits wrong results) or `omission` (emits nothing).",
+    )
 
 
 @dataclass(slots=True)

@@ -88,6 +88,7 @@ from typing import Any, Literal
 
 import networkx as nx
 import simpy
+from pydantic import Field
 
 from ..config import Config, PositiveCount, PositiveReal, Seconds
 from ..sim.simulation import Simulation
@@ -122,11 +123,16 @@ class SwitchingConfig(Config):
 
     doc_title = "URPP network switching"
 
-    switching: Literal["vct", "saf", "wormhole"] = "vct"
-    header_bits: PositiveCount = 32
-    bandwidth_bps: PositiveReal = 1.0e8
-    route_delay_s: Seconds = 1.0e-7
-    buffer_messages: PositiveCount = 2
+    switching: Literal["vct", "saf", "wormhole"] = Field(
+        "vct",
+        description="`vct` virtual cut-through, `saf` store-and-forward, or `wormhole` (single-path traffic only).",
+    )
+    header_bits: PositiveCount = Field(32, description="Header length H, bits.")
+    bandwidth_bps: PositiveReal = Field(1.0e8, description="Bandwidth B of every link, bits/s.")
+    route_delay_s: Seconds = Field(1.0e-7, description="Routing delay of a switch t_route, seconds.")
+    buffer_messages: PositiveCount = Field(
+        2, description="Capacity of a switch input buffer, whole messages (backpressure when full)."
+    )
 
 
 def zero_load_latency_s(config: SwitchingConfig, length_bits: int, switches: int, links: int | None = None) -> float:
