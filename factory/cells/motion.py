@@ -22,7 +22,10 @@ from collections.abc import Generator
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import simpy
+from pydantic import Field
 
+from ..config import Config, Dist, Name
+from ..sim.distributions import Fixed
 from .failures import breakdown
 
 if TYPE_CHECKING:
@@ -30,7 +33,21 @@ if TYPE_CHECKING:
     from .node import Node
     from .server import Server
 
-__all__ = ["MotionController", "MotionResult", "controlled_motion", "motion_controller_of"]
+__all__ = ["MotionConfig", "MotionController", "MotionResult", "controlled_motion", "motion_controller_of"]
+
+
+class MotionConfig(Config):
+    """The keys of a robot station about its motion controller (mixed into its config)."""
+
+    controller: Name = Field(
+        "local",
+        description="Who computes each motion: `local` (the robot's own controller), or `urpp` "
+        "(the scenario's `[urpp]` computer: a late or split vote stops the robot safely).",
+    )
+    safe_stop_recovery: Dist = Field(
+        default_factory=lambda: Fixed(60.0),
+        description="Time to bring the robot back after a safe stop (a refused motion), seconds.",
+    )
 
 
 class MotionResult(NamedTuple):

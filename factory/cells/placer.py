@@ -35,7 +35,7 @@ from ..sim.simulation import Simulation
 from ..sim.states import State
 from .control import begin_operation
 from .feeders import Feeder, FeederConfig
-from .motion import controlled_motion, motion_controller_of
+from .motion import MotionConfig, controlled_motion, motion_controller_of
 from .node import BuildContext, EquipmentConfig, EquipmentNode, register_node_kind
 from .queues import ModelError, Queue
 from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
@@ -53,7 +53,7 @@ class PlaceConfig(Config):
     qty: PositiveCount = Field(1, description="Units placed per operation.")
 
 
-class PlacerConfig(EquipmentConfig):
+class PlacerConfig(EquipmentConfig, MotionConfig):
     """A placement robot (`kind = "placer"`)."""
 
     doc_title = "placer"
@@ -66,15 +66,6 @@ class PlacerConfig(EquipmentConfig):
     )
     places: list[PlaceConfig] = Field(default_factory=list, description="What it places without a controller.")
     placement_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Placements per million that go wrong.")
-    controller: Name = Field(
-        "local",
-        description="Who computes each motion: `local` (the robot's own controller), or `urpp` "
-        "(the scenario's `[urpp]` computer: a late or split vote stops the robot safely).",
-    )
-    safe_stop_recovery: Dist = Field(
-        default_factory=lambda: Fixed(60.0),
-        description="Time to bring the robot back after a safe stop (a refused motion), seconds.",
-    )
     robot_model: RobotModelConfig | None = Field(
         None,
         description="Kinematic and gripping sub-simulation of the robot (see *robot model*); the placement "

@@ -32,12 +32,11 @@ import simpy
 from pydantic import Field, model_validator
 
 from ..config import Config, Dist, Name, PositiveCount, Probability, config_error
-from ..sim.distributions import Fixed
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
 from .control import begin_operation
-from .motion import controlled_motion, motion_controller_of
+from .motion import MotionConfig, controlled_motion, motion_controller_of
 from .node import BuildContext, EquipmentConfig, EquipmentNode, Node, register_node_kind
 from .queues import ModelError, Queue, TypedQueue
 from .robotics import RobotModelConfig, RobotSubsim, check_robot_model, make_robot_subsims, robot_stats
@@ -69,7 +68,7 @@ class GripperConfig(Config):
     drop: Probability = Field(0.0, description="Probability that a picked part is dropped and scrapped.")
 
 
-class RobotConfig(EquipmentConfig):
+class RobotConfig(EquipmentConfig, MotionConfig):
     """A pick-and-place robot (`kind = "robot"`)."""
 
     doc_title = "robot"
@@ -80,15 +79,6 @@ class RobotConfig(EquipmentConfig):
     process: Dist | None = Field(None, description="Extra work per unit after the picks, seconds.")
     output: Name | None = Field(None, description="Type of the finished unit (default: the base part's type).")
     gripper: GripperConfig = Field(default_factory=GripperConfig, description="Gripper faults (see *gripper*).")
-    controller: Name = Field(
-        "local",
-        description="Who computes each motion: `local` (the robot's own controller), or `urpp` "
-        "(the scenario's `[urpp]` computer: a late or split vote stops the robot safely).",
-    )
-    safe_stop_recovery: Dist = Field(
-        default_factory=lambda: Fixed(60.0),
-        description="Time to bring the robot back after a safe stop (a refused motion), seconds.",
-    )
     robot_model: RobotModelConfig | None = Field(
         None,
         description="Kinematic and gripping sub-simulation of the robot (see *robot model*); "
