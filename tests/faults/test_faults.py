@@ -263,8 +263,8 @@ def test_faults_on_the_bandit_line_have_their_effects_and_are_detected(root) -> 
     # messages to the MES sent during the cut arrive only after it is restored
     m = res.messages
     to_mes = m[(m["dest"] == "cim/mes") & (m["sent_s"] > 5400.0 + 1) & (m["sent_s"] < 6000.0 - 1)]
-    assert len(to_mes) > 10
-    assert (to_mes["delivered_s"].dropna() >= 6000.0).all()
+    delivered = to_mes["delivered_s"].dropna()
+    assert len(delivered) > 10 and (delivered >= 6000.0).all()
     assert res.kpis["faults_injected"] == 4 and res.kpis["faults_detected"] == 2
 
 

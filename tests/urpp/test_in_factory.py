@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 import factory
@@ -95,7 +93,8 @@ def test_invalid_urpp_tables_name_the_field(scenario, change: str, field: str, m
     with pytest.raises(factory.ScenarioError) as err:
         scenario(body)
     assert err.value.field == field and message in err.value.message
-    assert err.value.line > 0
+    key = change.split(" = ")[0]
+    assert err.value.line == 4 + [ln.split(" = ")[0] for ln in body.splitlines()].index(key) + 1
 
 
 def test_a_urpp_controller_needs_the_urpp_table(scenario) -> None:
@@ -104,7 +103,8 @@ def test_a_urpp_controller_needs_the_urpp_table(scenario) -> None:
     with pytest.raises(factory.ScenarioError) as err:
         scenario(body)
     assert err.value.field == "stations[0].controller" and "no [urpp] table" in err.value.message
-    assert not math.isnan(err.value.line)
+    head_lines = 4  # the [scenario] table the fixture puts first
+    assert err.value.line == head_lines + body.splitlines().index('controller = "urpp"') + 1
 
 
 @pytest.mark.timeout(300)
