@@ -18,6 +18,7 @@ from ..faults.spec import FaultSpec
 from ..network.bus import Bus, LocalBus
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
+from ..urpp.replicas import ReplicaGroup
 from .schema import Scenario
 from .urpp import UrppMotion
 
@@ -126,6 +127,17 @@ def build(
         for ccfg in scenario.computers:
             COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
         model.computers = cim.computers
+        if scenario.urpp is not None:
+            for host in scenario.urpp.hosts:
+                computer = model.computers[host]
+                ReplicaGroup(
+                    sim,
+                    f"urpp/host/{host}",
+                    scenario.urpp.versions,
+                    scenario.urpp.node,
+                    computer.crash,
+                    computer.restart,
+                )
         network.start()
     for node in nodes.values():
         node.start()

@@ -65,6 +65,7 @@ def check(scn: Scenario) -> list[Problem]:
         _check_programs,
         _check_scenario_faults,
         _check_motion_controllers,
+        _check_urpp_hosts,
         _check_network,
     ):
         problems.extend(check_fn(scn))
@@ -488,6 +489,24 @@ def check_faults(
 
 def _check_scenario_faults(scn: Scenario) -> Iterator[Problem]:
     yield from check_faults(scn, scn.faults)
+
+
+def _check_urpp_hosts(scn: Scenario) -> Iterator[Problem]:
+    """Computers hosted by the URPP exist and have no crash model of their own."""
+    if scn.urpp is None:
+        return
+    names = {c.name: i for i, c in enumerate(scn.computers)}
+    for j, host in enumerate(scn.urpp.hosts):
+        if host not in names:
+            listed = ", ".join(sorted(names)) or "none"
+            yield Problem(None, None, ("urpp", "hosts", j), f"unknown computer {host!r} (expected one of: {listed})")
+        elif scn.computers[names[host]].crashes is not None:
+            yield Problem(
+                "computers",
+                names[host],
+                ("crashes",),
+                "a computer the URPP hosts has no crash model of its own (its crashes come from its URPP nodes)",
+            )
 
 
 def _check_motion_controllers(scn: Scenario) -> Iterator[Problem]:

@@ -14,9 +14,13 @@ diagnosis and reconfiguration); every robot or placer station with
 The URPP's traffic stays inside its own network (it never enters the plant bus);
 only its status reaches the cell controllers, through their local I/O: a cell
 controller's status poll raises a ``urpp-node-declared`` alarm for every node the
-URPP's diagnosis holds faulty (:meth:`UrppMotion.alarms`). Its KPIs (``urpp_*``)
-go into summary.json: cycles by outcome, diagnosis events, and the latency of the
-control cycles and of the messages in its network.
+URPP's diagnosis holds faulty (:meth:`UrppMotion.alarms`). With ``hosts`` the URPP
+also replaces the hardware of fault-tolerant computers of the control system (the
+MES, the supervisor): each runs on a replica group of URPP nodes
+(:class:`factory.urpp.replicas.ReplicaGroup`) and crashes while the group has lost
+its majority. Its KPIs (``urpp_*``) go into summary.json: cycles by outcome,
+diagnosis events, and the latency of the control cycles and of the messages in its
+network.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import simpy
 from pydantic import Field
 
 from ..cells.motion import MotionResult
-from ..config import PositiveSeconds
+from ..config import Name, PositiveSeconds
 from ..sim.simulation import Simulation
 from ..urpp.config import UrppConfig
 from ..urpp.diagnosis import Diagnosis, DiagnosisConfig
@@ -46,6 +50,12 @@ class UrppScenarioConfig(UrppConfig):
     deadline: PositiveSeconds = Field(5e-3, description="Deadline of one motion's control computation, seconds.")
     diagnosis: DiagnosisConfig | None = Field(
         None, description="Distributed diagnosis and reconfiguration (none: faulty nodes are not found)."
+    )
+    hosts: list[Name] = Field(
+        default_factory=list,
+        description="Computers of the control system that run on the URPP instead of their own hardware: "
+        "each on a group of `versions` URPP nodes (the `node` fault model, one repairer), down while "
+        "fewer than a majority of them are up.",
     )
 
 

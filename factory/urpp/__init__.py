@@ -24,6 +24,7 @@ from .nodes import (
 from .programs import OUTCOMES, CycleOutcome, Plan, UrppComputer, VoteRecord
 from .records import MessageRecord, NetworkStats
 from .reliability import absorption_times, nmr_mttf, nmr_reliability, rule_of_three, tmr_reliability
+from .replicas import ReplicaGroup, group_unavailability
 from .switching import SWITCHING_MODES, SwitchingConfig, SwitchNetwork, zero_load_latency_s
 from .topology import (
     Link,
@@ -62,6 +63,7 @@ __all__ = [
     "Plan",
     "ProcessorNode",
     "Reconfiguration",
+    "ReplicaGroup",
     "Route",
     "SoftwareVersion",
     "SwitchElement",
@@ -83,6 +85,7 @@ __all__ = [
     "build_esdn",
     "coincident_failure_probability",
     "disjoint_paths",
+    "group_unavailability",
     "internal_links",
     "internal_switches",
     "link_name",
