@@ -104,6 +104,7 @@ def build(
         },
     )
     urpp = UrppMotion(sim, scenario.urpp) if scenario.urpp is not None else None
+    urpp_faults = urpp.fault_specs() if urpp is not None else []
     if urpp is not None:
         ctx.extras["motion_controllers"] = {"urpp": urpp}
     nodes: dict[str, Node] = {}
@@ -128,22 +129,17 @@ def build(
             COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
         model.computers = cim.computers
         if scenario.urpp is not None:
-            for host in scenario.urpp.hosts:
-                computer = model.computers[host]
-                ReplicaGroup(
-                    sim,
-                    f"urpp/host/{host}",
-                    scenario.urpp.versions,
-                    scenario.urpp.node,
-                    computer.crash,
-                    computer.restart,
-                )
+            ucfg = scenario.urpp
+            for host in ucfg.hosts:
+                comp = model.computers[host]
+                group = ReplicaGroup(sim, f"urpp/host/{host}", ucfg.versions, ucfg.node, comp.crash, comp.restart)
+                urpp_faults += group.fault_specs()
         network.start()
     for node in nodes.values():
         node.start()
     for computer in model.computers.values():
         computer.start()
-    schedule = tuple(scenario.faults) + tuple(faults)
+    schedule = tuple(scenario.faults) + tuple(faults) + tuple(urpp_faults)
     if schedule:
         model.faults = FaultInjector(sim, schedule, {"crews": crews, "network": model.network})
         model.faults.start()

@@ -455,6 +455,8 @@ def urpp_targets(cfg: UrppConfig) -> set[str]:
     station = cfg.n_ports - 1 if cfg.station_port is None else cfg.station_port
     paths |= {f"urpp/node/{i}" for i in range(cfg.n_ports) if i != station}
     paths |= {f"urpp/version/{t.name}/{v}" for t in cfg.tasks for v in range(cfg.versions)}
+    for host in getattr(cfg, "hosts", ()):
+        paths |= {f"urpp/host/{host}/node/{i}" for i in range(cfg.versions)}
     return paths
 
 

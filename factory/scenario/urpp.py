@@ -34,10 +34,12 @@ from pydantic import Field
 
 from ..cells.motion import MotionResult
 from ..config import Name, PositiveSeconds
+from ..faults.spec import FaultSpec
 from ..sim.simulation import Simulation
 from ..urpp.config import UrppConfig
 from ..urpp.diagnosis import Diagnosis, DiagnosisConfig
 from ..urpp.programs import CycleOutcome, UrppComputer
+from ..urpp.replicas import node_fault_specs
 
 __all__ = ["URPP_KPIS", "UrppMotion", "UrppScenarioConfig"]
 
@@ -84,7 +86,9 @@ class UrppMotion:
     def __init__(self, sim: Simulation, config: UrppScenarioConfig) -> None:
         self.sim = sim
         self.config = config
-        self.computer = UrppComputer(sim, config)
+        # the nodes' fault rates are scheduled by the fault framework (fault_specs), not by the nodes
+        quiet = config.node.model_copy(update={"permanent_rate_per_s": 0.0, "transient_rate_per_s": 0.0})
+        self.computer = UrppComputer(sim, config.model_copy(update={"node": quiet}))
         self.diagnosis = Diagnosis(self.computer, config.diagnosis) if config.diagnosis is not None else None
         self.outcomes: list[CycleOutcome] = []
         self._requests = 0
@@ -105,6 +109,10 @@ class UrppMotion:
 
         cycle.callbacks.append(answer)
         return done
+
+    def fault_specs(self) -> list[FaultSpec]:
+        """The recurring ``urpp-node`` faults of the computer's nodes (from ``node``'s rates)."""
+        return node_fault_specs("urpp-nodes", "urpp/node/*", self.config.node)
 
     def alarms(self) -> list[tuple[str, str]]:
         """What the URPP reports to the cell controllers through their local I/O:

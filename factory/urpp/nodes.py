@@ -127,6 +127,7 @@ class ProcessorNode:
     Args:
         sim: the simulation. index: its network port. config: its fault rates (default: none).
         register: register it as an entity of ``sim``.
+        name: its path (default ``urpp/node/<index>``; a host replica's ``urpp/host/<c>/node/<i>``).
 
     Attributes:
         cpu: a capacity-1 ``simpy.Resource`` (tasks queue first come, first served).
@@ -135,10 +136,17 @@ class ProcessorNode:
         busy_s: seconds spent executing tasks.
     """
 
-    def __init__(self, sim: Simulation, index: int, config: NodeConfig | None = None, register: bool = True) -> None:
+    def __init__(
+        self,
+        sim: Simulation,
+        index: int,
+        config: NodeConfig | None = None,
+        register: bool = True,
+        name: str | None = None,
+    ) -> None:
         self.sim = sim
         self.index = index
-        self.name = node_path(index)
+        self.name = name or node_path(index)
         self.config = config if config is not None else NodeConfig()
         self.cpu = simpy.Resource(sim.env, capacity=1)
         self.episodes: list[FaultEpisode] = []

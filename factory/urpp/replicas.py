@@ -2,52 +2,80 @@
 
 A scenario may run one of the plant's fault-tolerant computers (the MES, the
 supervisor) on the URPP instead of its own hardware: the computer then runs on a
-group of ``versions`` URPP nodes (``urpp/host/<computer>/node/<i>``) that fail
-permanently at the nodes' rate and are repaired one at a time (one repairer) at
-the nodes' repair rate. The computer is down — crashed — while fewer than a
-majority of its nodes are up, and restarts when a majority is back. Over a long
-run its unavailability is the Markov chain's: states ``k`` nodes failed, failure
-rate ``(n - k) lam``, repair rate ``mu``; down in the states ``k > n - m``.
+group of ``versions`` URPP nodes (:class:`~factory.urpp.nodes.ProcessorNode`,
+``urpp/host/<computer>/node/<i>``). Their faults are URPP faults like any other:
+``urpp-node`` faults scheduled by the fault framework — :meth:`ReplicaGroup.fault_specs`
+turns the nodes' rates into a recurring schedule (up times exponential at the
+permanent rate, repairs exponential with the repair mean, every node repaired on
+its own). The computer is down — crashed — while fewer than a majority of its
+nodes are fault-free, and restarts when a majority is back. Over a long run its
+unavailability is the birth-death chain's (:func:`group_unavailability`).
 
+>>> from factory.faults import FaultInjector
 >>> from factory.sim.simulation import Simulation
 >>> from factory.urpp.nodes import NodeConfig
 >>> sim = Simulation(seed=1)
 >>> events = []
 >>> g = ReplicaGroup(sim, "urpp/host/mes", 3, NodeConfig(permanent_rate_per_s=1e-3, repair_mean_s=100.0),
 ...                  on_down=lambda: events.append(("down", sim.now)), on_up=lambda: events.append(("up", sim.now)))
+>>> FaultInjector(sim, g.fault_specs()).start()
 >>> sim.run(until=1e6)
->>> g.failures > 0 and len(events) > 0 and events[0][0] == "down"
+>>> g.group_failures > 0 and events[0][0] == "down"
 True
 """
 
 from __future__ import annotations
 
-from collections import deque
-from collections.abc import Callable, Generator
-from typing import Any
+import math
+from collections.abc import Callable
 
-import simpy
-
+from ..faults.spec import FaultSpec
 from ..sim.simulation import Simulation
-from .nodes import NodeConfig
+from .nodes import NodeConfig, ProcessorNode
 
-__all__ = ["ReplicaGroup", "group_unavailability"]
+__all__ = ["ReplicaGroup", "group_unavailability", "node_fault_specs"]
 
 
-def group_unavailability(n: int, lam: float, mu: float, m: int | None = None) -> float:
+def group_unavailability(n: int, lam: float, mu: float, m: int | None = None, repairers: int | None = None) -> float:
     """Steady-state share of time fewer than ``m`` (default a majority) of ``n`` nodes are up:
-    failures at ``(n - k) lam`` with ``k`` failed, one repairer at ``mu`` (rates 1/s).
+    failures at ``(n - k) lam`` with ``k`` failed, repairs at ``min(k, repairers) mu`` (rates 1/s;
+    ``repairers=None``: every failed node is repaired on its own).
 
-    >>> round(group_unavailability(3, 0.01, 1.0), 6)  # (6 lam^2 + 6 lam^3) / (1 + 3 lam + 6 lam^2 + 6 lam^3), mu = 1
-    0.000588
+    >>> round(group_unavailability(3, 0.01, 1.0), 6)  # (3 lam^2 + lam^3) / (1 + lam)^3 with mu = 1
+    0.000292
     """
     m = n // 2 + 1 if m is None else m
-    # birth-death chain: p_k proportional to prod_{j<k} (n - j) lam / mu
     weights = [1.0]
     for k in range(n):
-        weights.append(weights[-1] * (n - k) * lam / mu)
-    total = sum(weights)
-    return sum(w for k, w in enumerate(weights) if n - k < m) / total
+        crews = k + 1 if repairers is None else min(k + 1, repairers)
+        weights.append(weights[-1] * (n - k) * lam / (crews * mu))
+    total = math.fsum(weights)
+    return math.fsum(w for k, w in enumerate(weights) if n - k < m) / total
+
+
+def node_fault_specs(name: str, target: str, node: NodeConfig) -> list[FaultSpec]:
+    """The recurring ``urpp-node`` faults of nodes ``target`` (a path or glob) with ``node``'s rates:
+    permanent faults at ``permanent_rate_per_s`` repaired in ``repair_mean_s``, transient ones at
+    ``transient_rate_per_s`` lasting ``transient_mean_s`` (both exponential)."""
+    specs = []
+    for kind, rate, mean in (
+        ("permanent", node.permanent_rate_per_s, node.repair_mean_s),
+        ("transient", node.transient_rate_per_s, node.transient_mean_s),
+    ):
+        if rate > 0:
+            specs.append(
+                FaultSpec.model_validate(
+                    {
+                        "name": f"{name}-{kind}",
+                        "kind": "urpp-node",
+                        "target": target,
+                        "every": {"dist": "exponential", "mean": 1.0 / rate},
+                        "duration": {"dist": "exponential", "mean": mean},
+                        "params": {"persistence": kind},
+                    }
+                )
+            )
+    return specs
 
 
 class ReplicaGroup:
@@ -55,10 +83,9 @@ class ReplicaGroup:
 
     Args:
         sim: the simulation.
-        path: the group's path (``urpp/host/<computer>``); node ``i`` draws its times from
-            ``<path>/node/<i>/ttf`` and ``.../ttr``.
+        path: the group's path (``urpp/host/<computer>``); node ``i`` is ``<path>/node/<i>``.
         n: nodes in the group (odd).
-        node: the nodes' fault and repair model (``permanent_rate_per_s``, ``repair_mean_s``).
+        node: the nodes' fault model (its rates become :meth:`fault_specs`).
         on_down, on_up: called when the group loses, and regains, its majority.
     """
 
@@ -80,48 +107,30 @@ class ReplicaGroup:
         self.node = node
         self.on_down = on_down
         self.on_up = on_up
-        self.up_nodes = n
-        self.failures = 0
         self.group_failures = 0
-        self._queue: deque[simpy.Event] = deque()
-        self._repairing = False
-        sim.register(path, self)
-        if node.permanent_rate_per_s > 0:
-            for i in range(n):
-                sim.process(self._life(i))
+        quiet = node.model_copy(update={"permanent_rate_per_s": 0.0, "transient_rate_per_s": 0.0})
+        self.nodes = [ProcessorNode(sim, i, quiet, name=f"{path}/node/{i}") for i in range(n)]
+        for nd in self.nodes:
+            nd.listeners.append(self._changed)
+
+    @property
+    def up_nodes(self) -> int:
+        """Nodes without a fault now."""
+        return sum(not nd.faulty for nd in self.nodes)
 
     @property
     def up(self) -> bool:
         """Whether a majority of the nodes is up."""
         return self.up_nodes >= self.majority
 
-    def _life(self, i: int) -> Generator[simpy.Event, Any, None]:
-        sim = self.sim
-        ttf = sim.stream(f"{self.path}/node/{i}/ttf")
-        ttr = sim.stream(f"{self.path}/node/{i}/ttr")
-        while True:
-            yield sim.timeout(float(ttf.exponential(1.0 / self.node.permanent_rate_per_s)))
-            self.failures += 1
-            was_up = self.up
-            self.up_nodes -= 1
-            sim.recorder.log("urpp-node-fault", f"{self.path}/node/{i}", -1, "permanent")
-            if was_up and not self.up:
-                self.group_failures += 1
-                self.on_down()
-            turn = sim.event()
-            self._queue.append(turn)
-            self._next_repair()
-            yield turn  # one repairer: wait for the turn
-            yield sim.timeout(float(ttr.exponential(self.node.repair_mean_s)))
-            was_up = self.up
-            self.up_nodes += 1
-            sim.recorder.log("urpp-node-repair", f"{self.path}/node/{i}", -1, "")
-            self._repairing = False
-            self._next_repair()
-            if not was_up and self.up:
-                self.on_up()
+    def fault_specs(self) -> list[FaultSpec]:
+        """The recurring faults of the group's nodes, for the fault framework to schedule."""
+        return node_fault_specs(self.path.replace("/", "-"), f"{self.path}/node/*", self.node)
 
-    def _next_repair(self) -> None:
-        if not self._repairing and self._queue:
-            self._repairing = True
-            self._queue.popleft().succeed()
+    def _changed(self, node: ProcessorNode, faulty: bool) -> None:
+        up = self.up_nodes
+        if faulty and up == self.majority - 1:
+            self.group_failures += 1
+            self.on_down()
+        elif not faulty and up == self.majority:
+            self.on_up()

@@ -144,3 +144,17 @@ def test_on_the_bandit_line_a_faulty_node_is_diagnosed_and_reported_to_the_cell(
     assert 1200.0 < alarms["time_s"].min() <= 1200.0 + 300.0 + 1.0  # the next 5-minute status poll
     f = res.faults.set_index("target")
     assert f.loc["urpp/node/1", "detected_by"] in set(alarms["entity"])
+
+
+def test_node_fault_rates_are_scheduled_by_the_fault_framework(run_toml) -> None:
+    body = LINE.format(
+        controller="urpp",
+        urpp='node = { transient_rate_per_s = 0.002, transient_mean_s = 5.0, effect = "omission" }',
+    )
+    res = run_toml(body, until="4h")
+    faults = res.faults
+    node_faults = res.events[res.events["kind"] == "urpp-node-fault"]
+    # every node fault is an occurrence of the framework's schedule (fault log = event log)
+    assert len(faults) == len(node_faults) > 100
+    assert set(faults["kind"]) == {"urpp-node"} and faults["target"].str.match(r"urpp/node/\d+$").all()
+    assert abs(faults["duration_s"].mean() / 5.0 - 1) < 4 / len(faults) ** 0.5

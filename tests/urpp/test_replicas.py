@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import factory
+from factory.faults import FaultInjector
 from factory.sim.simulation import Simulation
 from factory.urpp.nodes import NodeConfig
 from factory.urpp.replicas import ReplicaGroup, group_unavailability
@@ -27,6 +28,10 @@ def test_the_group_is_down_the_share_of_time_the_markov_chain_says(n: int) -> No
         on_down=lambda: downs.append(sim.now),
         on_up=lambda: ups.append(sim.now),
     )
+    # the nodes' faults are URPP faults scheduled by the fault framework, like any other
+    specs = group.fault_specs()
+    assert [(f.kind, f.target) for f in specs] == [("urpp-node", "urpp/host/x/node/*")]
+    FaultInjector(sim, specs).start()
     horizon = 2e7
     sim.run(until=horizon)
     ups = ups + ([horizon] if len(ups) < len(downs) else [])
@@ -39,7 +44,7 @@ def test_the_group_is_down_the_share_of_time_the_markov_chain_says(n: int) -> No
         overlap = np.clip(np.minimum(np.array(ups), b) - np.maximum(np.array(downs), a), 0, None)
         shares.append(overlap.sum() / (b - a))
     mean, se = float(np.mean(shares)), float(np.std(shares, ddof=1) / np.sqrt(len(shares)))
-    theory = group_unavailability(n, lam, mu)
+    theory = group_unavailability(n, lam, mu)  # every failed node repaired on its own
     assert abs(mean - theory) < 4 * se and se < 0.1 * theory
 
 
@@ -54,6 +59,7 @@ def test_the_mes_on_the_urpp_crashes_when_its_group_loses_the_majority(root) -> 
     mes = res.computers.set_index("computer").loc["mes"]
     ev = res.events
     faults = ev[(ev["kind"] == "urpp-node-fault") & ev["entity"].str.startswith("urpp/host/mes/")]
+    assert (res.faults["target"].str.startswith("urpp/host/mes/node/")).sum() == len(faults)
     crashes = ev[(ev["kind"] == "crash") & (ev["entity"] == "cim/mes")]
     assert len(faults) > 20 and mes["crashes"] == len(crashes) > 0
     assert mes["down_s"] > 0
