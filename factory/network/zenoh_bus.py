@@ -145,8 +145,9 @@ class ZenohBus(Bus):
         self.network = network
         self.options = options or ZenohOptions()
         self.endpoint = self.options.listen or private_endpoint()
-        #: Called with the bytes of each injection that arrives (set by the fault framework).
-        self.on_inject: Callable[[bytes], None] | None = None
+        self._on_inject: Callable[[bytes], None] | None = None
+        self._early: list[bytes] = []  # injections that came before anyone took them
+        self._inject_lock = threading.Lock()
         self.n_refused = 0
         self.n_waits = 0
         self.n_published = 0
@@ -199,13 +200,33 @@ class ZenohBus(Bus):
             self._inbox[key] = payload
             self._cv.notify_all()
 
+    @property
+    def on_inject(self) -> Callable[[bytes], None] | None:
+        """Called with the bytes of each injection that arrives (set by the fault framework);
+        injections that arrive before it is set are kept and handed over when it is."""
+        return self._on_inject
+
+    @on_inject.setter
+    def on_inject(self, take: Callable[[bytes], None] | None) -> None:
+        with self._inject_lock:
+            self._on_inject = take
+            early, self._early = self._early, []
+        if take is not None:
+            for data in early:
+                take(data)
+
     def _injection(self, sample: Any) -> None:
         data = sample.payload.to_bytes()
-        if not self.options.allow_inject or self.on_inject is None:
+        if not self.options.allow_inject:
             self.n_refused += 1
             log.warning("zenoh: injection refused (run started without --allow-inject): %r", data[:200])
             return
-        self.on_inject(data)
+        with self._inject_lock:
+            take = self._on_inject
+            if take is None:
+                self._early.append(data)
+                return
+        take(data)
 
     # -- transport -----------------------------------------------------------
     def area(self, path: str) -> str:
