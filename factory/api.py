@@ -34,7 +34,7 @@ import shutil
 import tempfile
 import time
 import weakref
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -224,6 +224,8 @@ def run(
     replay: str | os.PathLike[str] | None = None,
     pace: float | None = None,
     poll_s: float = 1.0,
+    agents: Mapping[str, Sequence[str]] | None = None,
+    agent_connect_s: float = 60.0,
 ) -> RunResult:
     """Build and run a scenario; return its :class:`RunResult`.
 
@@ -243,6 +245,10 @@ def run(
             same instants instead; the run has the same digest as the journaled one.
         pace: hold the run to this many simulated seconds per wall second (to watch, to inject).
         poll_s: poll period of live or replayed injections, simulated seconds.
+        agents: cell controllers run by agent processes (``factory agent``), by agent
+            name: ``{"a1": ["c-f1", "c-f2"]}`` (zenoh bus only; same digest, see
+            :mod:`factory.agents`).
+        agent_connect_s: wall-clock seconds to wait for the agents to connect.
         events: events kept: ``none``, ``summary`` or ``full`` (default: the scenario's).
         overrides: ``key.path=value`` changes, applied when ``scenario`` is a path.
         faults: more faults, scheduled after the scenario's own ``[[faults]]`` (specs, or
@@ -278,13 +284,15 @@ def run(
 
     sim = Simulation(root_seed, events=level)
     factory_of_bus = None
+    made: list[Any] = []  # the bus, to close it also when the build fails
     if bus == "zenoh":
         from .network.zenoh_bus import ZenohBus, ZenohOptions
 
         options = zenoh if zenoh is not None else ZenohOptions()
 
         def factory_of_bus(sim: Simulation, network: Any, run: str) -> Any:
-            return ZenohBus(sim, network, run, options)
+            made.append(ZenohBus(sim, network, run, options))
+            return made[-1]
 
     if allow_inject and bus != "zenoh":
         raise ValueError("allow_inject needs the zenoh bus (injections arrive over zenoh)")
@@ -293,7 +301,23 @@ def run(
         from .faults.live import load_journal
 
         poll_s, journal = load_journal(replay)
-    model = build(scn, sim, bus=factory_of_bus, faults=extra)
+    plan = None
+    if agents:
+        from .agents import AgentPlan, check_agents, hello_of
+
+        if bus != "zenoh":
+            raise ValueError("agents need the zenoh bus (bus='zenoh'): they connect to its hub")
+        if scn.path.startswith("<"):
+            raise ValueError("agents build the scenario from its file: pass the scenario's path")
+        plan = AgentPlan(sim, check_agents(scn, agents), hello_of(scn, root_seed, overrides), connect_s=agent_connect_s)
+    try:
+        model = build(scn, sim, bus=factory_of_bus, faults=extra, remote=plan.factories() if plan else None)
+    except BaseException:
+        if plan is not None:
+            plan.close()
+        for made_bus in made:
+            made_bus.close()
+        raise
     try:
         live = None
         if allow_inject or journal is not None or pace is not None:
@@ -323,6 +347,8 @@ def run(
             result.kpis["injections_refused"] = model.bus.n_refused
         return result
     finally:
+        if plan is not None:
+            plan.close()
         if model.bus is not None:
             model.bus.close()
 

@@ -9,6 +9,8 @@
                     [--allow-inject] [--replay JOURNAL] [--pace X]
     factory watch --connect ENDPOINT [KEYEXPR] [--count N] [--timeout S]
     factory inject --connect ENDPOINT [--run RUN] FAULT
+    factory run ... --bus zenoh --zenoh-listen ENDPOINT --agent NAME=CELL[,CELL...] [--agent-wait S]
+    factory agent --connect ENDPOINT --name NAME [--scenario FILE]
     factory validate SCENARIO [--set key.path=value ...]
     factory campaign FILE [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]
                           [--replications N] [--until T] [--only POINT:REP]
@@ -26,6 +28,7 @@ import json
 import logging
 import math
 import os
+import re
 import sys
 import time
 from collections.abc import Sequence
@@ -107,6 +110,17 @@ def _parser() -> argparse.ArgumentParser:
         "--pace", type=float, default=None, metavar="X", help="hold the run to X simulated seconds per wall second"
     )
     r.add_argument(
+        "--agent",
+        dest="agents",
+        action="append",
+        default=[],
+        metavar="NAME=CELL[,CELL...]",
+        help="cell controllers run by the agent process NAME (`factory agent`; needs --bus zenoh and --zenoh-listen)",
+    )
+    r.add_argument(
+        "--agent-wait", type=float, default=60.0, metavar="S", help="seconds to wait for the agents to connect"
+    )
+    r.add_argument(
         "--progress",
         choices=("auto", "always", "never"),
         default="auto",
@@ -133,6 +147,15 @@ def _parser() -> argparse.ArgumentParser:
         "fault",
         metavar="FAULT",
         help='a fault as JSON, e.g. \'{"kind": "station-breakdown", "target": "cells/R01", "duration": "10m"}\'',
+    )
+
+    ag = sub.add_parser("agent", help="run cell controllers of a zenoh simulation in this process")
+    ag.add_argument("--connect", required=True, metavar="ENDPOINT", help="the simulation's zenoh endpoint")
+    ag.add_argument(
+        "--name", required=True, metavar="NAME", help="this agent's name (as in the run's --agent NAME=...)"
+    )
+    ag.add_argument(
+        "--scenario", default=None, metavar="FILE", help="the scenario file (default: the path the simulation names)"
     )
 
     rep = sub.add_parser("report", help="tables, CSV files and an HTML page of a run or campaign folder")
@@ -163,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _watch(args)
         if args.command == "inject":
             return _inject(args)
+        if args.command == "agent":
+            return _agent(args)
     except (ScenarioError, _BadArgument, ReportError, cli_urpp.UsageError) as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
@@ -219,6 +244,36 @@ def _inject(args: argparse.Namespace) -> int:
     except Exception as exc:  # zenoh.ZError: no simulation at that endpoint
         raise _BadArgument(f"--connect: cannot connect to {args.connect} ({_first_line(exc)})") from None
     return 0
+
+
+def _agent(args: argparse.Namespace) -> int:
+    from .agents import serve
+
+    if not re.match(r"^[A-Za-z0-9_-]+$", args.name):
+        raise _BadArgument(f"--name: {args.name!r} (use letters, digits, _ and - only)")
+    try:
+        return serve(args.connect, args.name, scenario=args.scenario)
+    except KeyboardInterrupt:
+        return 130
+    except ScenarioError:
+        raise
+    except Exception as exc:  # zenoh.ZError: no simulation at that endpoint
+        if "zenoh" in type(exc).__module__.lower() or type(exc).__name__ == "ZError":
+            raise _BadArgument(f"--connect: cannot connect to {args.connect} ({_first_line(exc)})") from None
+        raise
+
+
+def _agents_arg(values: list[str]) -> dict[str, list[str]]:
+    agents: dict[str, list[str]] = {}
+    for value in values:
+        name, sep, cells = value.partition("=")
+        names = [c.strip() for c in cells.split(",") if c.strip()]
+        if not sep or not name or not names:
+            raise _BadArgument(f"--agent: got {value!r} (expected NAME=CELL[,CELL...])")
+        if name in agents:
+            raise _BadArgument(f"--agent: agent {name!r} is given twice")
+        agents[name] = names
+    return agents
 
 
 def _first_line(exc: BaseException) -> str:
@@ -279,6 +334,16 @@ def _run(args: argparse.Namespace) -> int:
         raise _BadArgument("--zenoh-listen, --zenoh-config and --allow-inject need --bus zenoh")
     if args.pace is not None and not args.pace > 0:
         raise _BadArgument(f"--pace: got {args.pace} (expected simulated seconds per wall second > 0)")
+    agents = _agents_arg(args.agents)
+    if agents and (args.bus != "zenoh" or not args.zenoh_listen):
+        raise _BadArgument("--agent needs --bus zenoh and --zenoh-listen ENDPOINT (the agents connect there)")
+    if agents:
+        from .agents import check_agents
+
+        try:
+            check_agents(scn, agents)
+        except ValueError as exc:
+            raise _BadArgument(f"--agent: {exc}") from None
     if args.replay is not None and not os.path.isfile(args.replay):
         raise _BadArgument(f"--replay: no such file {args.replay!r} (expected an injections.jsonl)")
 
@@ -291,7 +356,8 @@ def _run(args: argparse.Namespace) -> int:
     bar = _Progress(sys.stderr, args.progress)
     try:
         res = run(
-            scn,
+            args.scenario if agents else scn,  # agents build from the file and the overrides
+            overrides=args.overrides if agents else (),
             seed=args.seed,
             until=until,
             warmup=warmup,
@@ -303,6 +369,8 @@ def _run(args: argparse.Namespace) -> int:
             allow_inject=args.allow_inject,
             replay=args.replay,
             pace=args.pace,
+            agents=agents or None,
+            agent_connect_s=args.agent_wait,
         )
     except JournalError as exc:
         raise _BadArgument(f"--replay: {exc}") from None

@@ -14,7 +14,9 @@ down or cut off) and servers down in the cells that report.
 Alarms are logged (event ``alarm``, info ``<code>:<path>``) and passed to the
 supervisor: those its cells raise (a device down, a feeder jammed) and its own
 ``cell-silent`` alarm when a cell that used to report has been silent for two
-periods (checked every ``status_every`` seconds).
+periods (checked every ``status_every`` seconds), and a ``controller-lost`` alarm
+(critical) as soon as the process of a cell controller run by an agent vanishes
+(its zenoh liveliness token is gone).
 """
 
 from __future__ import annotations
@@ -77,6 +79,8 @@ class AreaController(Computer):
         self.n_scrapped = 0
         #: Cells found silent and not heard from since.
         self.silent: set[str] = set()
+        #: Cells whose controller process vanished.
+        self.lost: set[str] = set()
         self.n_alarms = 0
 
     def start(self) -> None:
@@ -84,6 +88,15 @@ class AreaController(Computer):
         if self.config.supervisor is not None:
             self.sim.process(self._status())
         self.sim.process(self._watch_cells())
+        self.ctx.bus.presence_hooks.append(self._vanished)
+
+    def _vanished(self, path: str) -> None:
+        """A cell controller's process is gone (its liveliness token vanished): it is
+        marked silent and a critical ``controller-lost`` alarm is raised, once."""
+        if path in {f"cim/{c}" for c in self.config.cells} and path not in self.lost:
+            self.lost.add(path)
+            self.silent.add(path)
+            self._alarm("controller-lost", path, "critical")
 
     def _alarm(self, code: str, subject: str, severity: str = "warning") -> None:
         """Log an alarm about ``subject`` (a path) and pass it to the supervisor."""

@@ -146,25 +146,15 @@ class CellController(Computer):
             if not self.up:
                 continue
             counts = {"units": self.n_units, "scrapped": self.n_scrapped, "downloads": self.n_downloads}
-            for device in self.devices:
-                for server in device.servers:
-                    label = server.state.label
-                    counts[label] = counts.get(label, 0) + 1
+            servers, alarms = self.io.status()
+            for label, n in servers.items():
+                counts[label] = counts.get(label, 0) + n
             self.send(dest, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts))
-            self._alarms(dest)
+            self._alarms(dest, alarms)
 
-    def _alarms(self, dest: str) -> None:
-        """Raise an alarm for each device newly found down and each feeder newly found jammed."""
-        now: set[tuple[str, str]] = set()
-        for device in self.devices:
-            if any(s.n_failed for s in device.servers):
-                now.add(("device-down", device.path))
-            for feeder in getattr(device, "feeders", {}).values():
-                if feeder.jams:
-                    now.add(("feeder-jam", feeder.path))
-            motion = getattr(device, "motion", None)
-            if motion is not None:  # the robot's control computer, read through the local I/O
-                now.update(motion.alarms())
+    def _alarms(self, dest: str, now: set[tuple[str, str]]) -> None:
+        """Raise an alarm for each of ``now`` (device down, feeder jammed, motion controller's)
+        that did not hold at the last poll."""
         for code, path in sorted(now - self.alarmed):
             self.send(dest, Alarm(source=self.path, severity="warning", code=code, text=path, t_s=self.sim.now))
         self.alarmed = now
@@ -201,7 +191,7 @@ class CellController(Computer):
         if ev is not None:
             ev.succeed()
         if self._asrs is not None and "load" in msg.operations:
-            self._asrs.release(
+            self.io.release(
                 {"work_order": msg.work_order_id, "order": msg.order_id, "variant": msg.variant, "serial": msg.serial}
             )
 
@@ -237,16 +227,20 @@ class CellController(Computer):
 
     # -- the devices' side (local I/O) ---------------------------------------
     def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
-        op = self._ops.get(device.name)
         wo = part.attrs.get("work_order") if part.attrs else None
+        return self.authorize_order(device, server, None if wo is None else str(wo))
+
+    def authorize_order(self, device: EquipmentNode, server: Server, wo: str | None) -> Recipe | simpy.Event:
+        """:meth:`authorize` for a unit of work order ``wo`` (None: a unit without one)."""
+        op = self._ops.get(device.name)
         if op is None or wo is None:
             return Recipe()
-        order = self.orders.get(str(wo))
+        order = self.orders.get(wo)
         if order is not None:
             program = self.product.program(op, order.dispatch.variant)
             if program in self.library:
                 return self._recipe(device, server, op, order, program)
-        return self.sim.process(self._prepare(device, server, op, str(wo)))
+        return self.sim.process(self._prepare(device, server, op, wo))
 
     def _prepare(self, device: EquipmentNode, server: Server, op: str, wo: str) -> Generator[simpy.Event, Any, Recipe]:
         while wo not in self.orders:
@@ -286,17 +280,24 @@ class CellController(Computer):
             self.send(self.config.reports_to, start)
 
     def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
-        op = self._ops.get(device.name)
         wo = part.attrs.get("work_order") if part.attrs else None
-        if op is None or wo is None:
+        if wo is None or self._ops.get(device.name) is None:
             return
-        order = self.orders.get(str(wo))
-        if order is None:
+        consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
+        used = list(consumed.get(server.index, [])) if consumed is not None else []
+        self.completed_order(device, str(wo), ok, used)
+
+    def completed_order(
+        self, device: EquipmentNode, wo: str, ok: bool, consumed: list[tuple[str, str, int, int]]
+    ) -> None:
+        """:meth:`completed` for a unit of work order ``wo``; ``consumed``: (part number, lot,
+        units, defective) the operation used."""
+        op = self._ops.get(device.name)
+        order = self.orders.get(wo)
+        if op is None or order is None:
             return
         self._started(order)
-        consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
-        if consumed is not None:
-            order.consumed.extend(consumed.get(server.index, []))
+        order.consumed.extend(consumed)
         order.done_ops.add(op)
         if not ok:
             order.scrapped = True
@@ -306,9 +307,12 @@ class CellController(Computer):
 
     def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
-        if wo is None:
-            return
-        order = self.orders.get(str(wo))
+        if wo is not None:
+            self.scrapped_order(device, str(wo), reason)
+
+    def scrapped_order(self, device: EquipmentNode, wo: str, reason: str) -> None:
+        """:meth:`scrapped` for a unit of work order ``wo``."""
+        order = self.orders.get(wo)
         if order is not None:
             order.scrapped = True
             op = self._ops.get(device.name)

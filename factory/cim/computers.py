@@ -29,7 +29,6 @@ from pydantic import Field
 
 from ..cells.control import DeviceController
 from ..cells.node import EquipmentNode, Node
-from ..cells.server import Stop
 from ..config import Config, Count, Dist, Name, PositiveSeconds
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..network.bus import Bus, Delivery
@@ -37,6 +36,7 @@ from ..network.endpoint import Endpoint
 from ..network.messages import Message, StatusReport
 from ..network.topology import PlantNetwork
 from ..sim.simulation import Simulation
+from .io import DeviceIo
 from .machine_files import MachineFiles
 from .product import Product
 
@@ -136,6 +136,8 @@ class Computer(DeviceController):
                 raise ValueError(f"{self.path}: {name!r} is already controlled")
             device.controller = self
             self.devices.append(device)
+        #: The local I/O to its devices (an agent's computer gets one that asks the kernel).
+        self.io = DeviceIo(self.devices)
         ctx.computers[config.name] = self
 
     # -- messages ------------------------------------------------------------
@@ -192,11 +194,7 @@ class Computer(DeviceController):
         self.n_crashes += 1
         self.down_since = self.sim.now
         self.sim.recorder.log("crash", self.path)
-        stop = Stop("failure", f"controller:{self.name}")
-        for device in self.devices:
-            for server in device.servers:
-                server.add_stop(stop, in_repair=True)
-                server.log_event("fail", stop.mode)
+        self.io.stop(f"controller:{self.name}")
 
     def restart(self) -> None:
         """The computer is back (its state kept on disk survives)."""
@@ -208,12 +206,7 @@ class Computer(DeviceController):
         since = self.down_since if self.down_since is not None else self.sim.now
         self.down_since = None
         self.down_s += self.sim.now - since
-        stop = Stop("failure", f"controller:{self.name}")
-        for device in self.devices:
-            for server in device.servers:
-                server.end_repair()
-                server.log_event("repair", stop.mode)
-                server.remove_stop(stop)
+        self.io.resume(f"controller:{self.name}")
         self.endpoint.resume()
         announce = StatusReport(source=self.path, state="restarted", t_s=self.sim.now, since_s=since)
         for peer in self.peers():

@@ -101,6 +101,8 @@ class Bus:
         #: Recently decoded payloads (a message sent to several receivers is decoded once;
         #: decoding is a pure function of the bytes, so this changes nothing else).
         self._decoded: dict[bytes, Message] = {}
+        #: Called with a controller's path when its process has vanished (see :meth:`vanished`).
+        self.presence_hooks: list[Callable[[str], None]] = []
 
     # -- endpoints -----------------------------------------------------------
     def attach(self, path: str, handler: Handler, host: str | None = None) -> None:
@@ -214,6 +216,13 @@ class Bus:
 
     def delivered(self, header: Header, payload: bytes, now: float) -> None:
         """Hook: called for every delivery, before the handler (telemetry)."""
+
+    def vanished(self, path: str) -> None:
+        """The controller at ``path`` is gone (its process died: its liveliness token
+        vanished); tell whoever watches presence (area controllers)."""
+        self.sim.recorder.log("vanished", path)
+        for hook in tuple(self.presence_hooks):
+            hook(path)
 
     def close(self) -> None:
         """Release what the transport holds (sessions, sockets); the default holds nothing."""

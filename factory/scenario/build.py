@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import simpy
 
@@ -75,6 +76,8 @@ def run_key(name: str) -> str:
 
 #: Makes the bus of a model: ``factory(sim, network, run key)``.
 BusFactory = Callable[[Simulation, PlantNetwork, str], Bus]
+#: Makes the stand-in of a computer run elsewhere: ``factory(sim, config, cim context)``.
+RemoteFactory = Callable[[Simulation, Any, CimContext], Computer]
 
 
 def build(
@@ -82,6 +85,9 @@ def build(
     sim: Simulation,
     bus: Bus | BusFactory | None = None,
     faults: tuple[FaultSpec, ...] = (),
+    *,
+    remote: Mapping[str, RemoteFactory] | None = None,
+    start: bool = True,
 ) -> Model:
     """Create and wire every node and computer of ``scenario`` on ``sim`` and start them.
 
@@ -91,6 +97,11 @@ def build(
     ``bus(sim, network, run key)`` makes, or a :class:`LocalBus` over the network).
     The scenario's fault schedule, then ``faults``, are scheduled by a
     :class:`FaultInjector` once everything runs.
+
+    ``remote`` names computers run elsewhere (by an agent process): for each, the
+    factory ``remote[name](sim, config, cim context)`` makes the stand-in that takes
+    its place in this simulation. ``start=False`` builds without starting anything
+    (an agent builds the whole model that way and starts only its own computers).
     """
     crews = RepairCrews(sim.env, scenario.crews)
     ctx = BuildContext(
@@ -126,7 +137,11 @@ def build(
             model.bus = bus(sim, network, run_key(scenario.name))
         cim = CimContext(model.bus, network, nodes, MachineFiles.of(scenario.programs), scenario.product)
         for ccfg in scenario.computers:
-            COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
+            make = (remote or {}).get(ccfg.name)
+            if make is not None:
+                make(sim, ccfg, cim)
+            else:
+                COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
         model.computers = cim.computers
         if scenario.urpp is not None:
             ucfg = scenario.urpp
@@ -134,7 +149,10 @@ def build(
                 comp = model.computers[host]
                 group = ReplicaGroup(sim, f"urpp/host/{host}", ucfg.versions, ucfg.node, comp.crash, comp.restart)
                 urpp_faults += group.fault_specs()
-        network.start()
+        if start:
+            network.start()
+    if not start:
+        return model
     for node in nodes.values():
         node.start()
     for computer in model.computers.values():

@@ -36,6 +36,8 @@ class Simulation:
     Args:
         seed: root seed of all named streams (non-negative integer).
         events: events kept in memory: ``"none"``, ``"summary"`` or ``"full"``.
+        env: the SimPy environment to run on (default: a new one at time 0.0; an agent
+            process passes its own, see :mod:`factory.cim.agent`).
 
     Attributes:
         env: the ``simpy.Environment`` (time in seconds, starting at 0.0).
@@ -44,8 +46,8 @@ class Simulation:
         entities: every named entity by its path (``cells/m1``).
     """
 
-    def __init__(self, seed: int = 0, *, events: str = "summary") -> None:
-        self.env = simpy.Environment(initial_time=0.0)
+    def __init__(self, seed: int = 0, *, events: str = "summary", env: simpy.Environment | None = None) -> None:
+        self.env = simpy.Environment(initial_time=0.0) if env is None else env
         self.streams = Streams(seed)
         self.seed = seed
         self.recorder = Recorder(self._now, events)
