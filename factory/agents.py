@@ -118,6 +118,10 @@ class AgentPlan:
         answer = link.hello(self.hello)
         log.info("agent %s runs %s", link.name, ", ".join(answer.get("computers", [])))
 
+    def lost(self) -> list[str]:
+        """Agents whose process vanished during the run (sorted)."""
+        return sorted(link.name for link in self.links.values() if link.lost_at is not None)
+
     def close(self) -> None:
         """Tell every agent the run is over; undeclare the hub's keys."""
         greeted = [link for link in self.links.values() if link.name in self._greeted and link.alive]
@@ -144,14 +148,19 @@ class _GreetingLink(AgentLink):
 
 
 # -- the agent process ------------------------------------------------------------
-def serve(endpoint: str, name: str, *, scenario: str | None = None, wait_s: float = 600.0) -> int:
+def serve(
+    endpoint: str, name: str, *, scenario: str | None = None, connect_s: float = 30.0, wait_s: float = 600.0
+) -> int:
     """Run agent ``name``: connect to the hub at ``endpoint`` and serve the kernel until
     the run ends (returns 0) or the kernel vanishes (returns 1).
 
-    ``scenario``: the scenario file to build (default: the path the kernel names; it
-    must have the same sha256 as the kernel's).
+    Args:
+        scenario: the scenario file to build (default: the path the kernel names; it
+            must have the same sha256 as the kernel's).
+        connect_s: wall-clock seconds to keep trying to connect (the run may not be up yet).
+        wait_s: wall-clock seconds to wait for the kernel's next request.
     """
-    channel = connect_agent(endpoint, name)
+    channel = connect_agent(endpoint, name, connect_s)
     try:
 
         def make(hello: dict[str, Any], env: AgentEnvironment) -> tuple[Any, dict[str, Any]]:

@@ -343,6 +343,9 @@ def run(
             result.injections = live.journal_lines()
             result.kpis["injections_applied"] = live.n_applied
             result.kpis["injections_malformed"] = live.n_malformed
+        if plan is not None:
+            result.kpis["agents"] = len(plan.agents)
+            result.kpis["agents_lost"] = len(plan.lost())
         if model.bus is not None and hasattr(model.bus, "n_refused"):
             result.kpis["injections_refused"] = model.bus.n_refused
         return result

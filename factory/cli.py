@@ -157,6 +157,9 @@ def _parser() -> argparse.ArgumentParser:
     ag.add_argument(
         "--scenario", default=None, metavar="FILE", help="the scenario file (default: the path the simulation names)"
     )
+    ag.add_argument(
+        "--wait", type=float, default=30.0, metavar="S", help="seconds to keep trying to connect (default 30)"
+    )
 
     rep = sub.add_parser("report", help="tables, CSV files and an HTML page of a run or campaign folder")
     rep.add_argument("results_dir", metavar="RESULTS_DIR", help="a run folder (summary.json) or a campaign folder")
@@ -252,7 +255,7 @@ def _agent(args: argparse.Namespace) -> int:
     if not re.match(r"^[A-Za-z0-9_-]+$", args.name):
         raise _BadArgument(f"--name: {args.name!r} (use letters, digits, _ and - only)")
     try:
-        return serve(args.connect, args.name, scenario=args.scenario)
+        return serve(args.connect, args.name, scenario=args.scenario, connect_s=args.wait)
     except KeyboardInterrupt:
         return 130
     except ScenarioError:
@@ -374,6 +377,9 @@ def _run(args: argparse.Namespace) -> int:
         )
     except JournalError as exc:
         raise _BadArgument(f"--replay: {exc}") from None
+    except TimeoutError as exc:  # agents that never connected
+        sys.stderr.write(f"error: {exc}\n")
+        return 1
     finally:
         bar.close()
     if args.out is not None:

@@ -195,13 +195,23 @@ class AgentChannel:
         self.session.close()
 
 
-def connect_agent(endpoint: str, name: str) -> AgentChannel:
-    """Connect agent ``name`` to the kernel's hub at ``endpoint`` (a client session, no scouting)."""
+def connect_agent(endpoint: str, name: str, wait_s: float = 30.0) -> AgentChannel:
+    """Connect agent ``name`` to the kernel's hub at ``endpoint`` (a client session, no
+    scouting), trying again for up to ``wait_s`` wall-clock seconds while there is no hub
+    there yet (an agent may be started before its run); then the last error is raised."""
     import zenoh
 
     from .zenoh_bus import client_config
 
-    session = zenoh.open(client_config(endpoint))
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            session = zenoh.open(client_config(endpoint))
+            break
+        except Exception:
+            if time.monotonic() >= deadline:
+                raise
+            time.sleep(0.2)
     try:
         return AgentChannel(session, name)
     except BaseException:

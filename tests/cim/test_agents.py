@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -73,6 +74,7 @@ def test_the_bandit_line_with_two_agent_processes_has_the_single_process_digest(
     assert (mine.loc[["c-asrs", "c-f1", "c-f2", "c-m1"], "units"] > 0).all() and mine.loc["c-f1", "crashes"] >= 2
     assert dict(mine["agent"]) == {n: a for a, names in AGENTS.items() for n in names}
     assert local.kpis["faults_injected"] == res.kpis["faults_injected"] == 1
+    assert res.kpis["agents"] == 2 and res.kpis["agents_lost"] == 0
 
 
 @pytest.mark.timeout(240)
@@ -101,6 +103,7 @@ def test_a_killed_agent_is_noticed_its_controllers_crash_and_the_run_goes_on() -
     finally:
         proc.kill()
     assert killed and proc.returncode == -signal.SIGKILL
+    assert res.kpis["agents"] == 1 and res.kpis["agents_lost"] == 1
     ev = res.events
     gone = ev[ev["kind"] == "vanished"]
     assert sorted(gone["entity"]) == ["cim/c-f1", "cim/c-f2"]
@@ -157,7 +160,7 @@ def test_bad_agent_arguments_are_one_line_and_exit_2(
 @pytest.mark.timeout(60)
 def test_an_agent_with_no_simulation_to_connect_to_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
     endpoint = f"unixsock-stream//tmp/fz-none-{os.getpid()}.sock"
-    assert main(["agent", "--connect", endpoint, "--name", "a1"]) == 2
+    assert main(["agent", "--connect", endpoint, "--name", "a1", "--wait", "0.5"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --connect: cannot connect to") and err.count("\n") == 1
 
@@ -165,3 +168,44 @@ def test_an_agent_with_no_simulation_to_connect_to_exits_2(capsys: pytest.Captur
 def test_an_agent_name_is_checked(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["agent", "--connect", "unixsock-stream//tmp/x.sock", "--name", "a/b"]) == 2
     assert "--name" in capsys.readouterr().err
+
+
+@pytest.mark.timeout(120)
+def test_an_agent_whose_kernel_dies_exits_1_instead_of_waiting() -> None:
+    endpoint = private_endpoint()
+    kernel = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "factory",
+            "run",
+            str(BANDIT),
+            "--bus",
+            "zenoh",
+            "--zenoh-listen",
+            endpoint,
+            "--agent",
+            "a1=c-f1",
+            "--pace",
+            "60",
+            "--progress",
+            "never",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    agent = _agent(endpoint, "a1")
+    try:
+        assert kernel.stderr is not None
+        line = kernel.stderr.readline().decode()  # printed once the agent is connected and the run starts
+        assert line.startswith("zenoh: run bandit listening on"), line
+        time.sleep(1.0)
+        assert agent.poll() is None  # serving the paced run
+        kernel.send_signal(signal.SIGKILL)
+        kernel.wait(timeout=30)
+        assert agent.wait(timeout=60) == 1
+        assert agent.stderr is not None and b"the kernel is gone" in agent.stderr.read()
+    finally:
+        kernel.kill()
+        agent.kill()
