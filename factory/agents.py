@@ -79,7 +79,6 @@ class AgentPlan:
     reply_s: float = 60.0
     links: dict[str, AgentLink] = field(default_factory=dict)
     hub: AgentHub | None = None
-    _greeted: set[str] = field(default_factory=set)
 
     def factories(self) -> dict[str, RemoteFactory]:
         """For :func:`~factory.scenario.build.build`: the stand-in maker of each remote computer."""
@@ -104,15 +103,13 @@ class AgentPlan:
                 if session is None:
                     raise ValueError("agents need the zenoh bus (bus='zenoh')")
                 self.hub = AgentHub(session, str(self.hello["run"]))
-            link = _GreetingLink(self, agent)
+            link = AgentLink(self.sim, agent, self.hub.channel(agent), self.reply_s, before_first=self.greet)
             self.links[agent] = link
         return link
 
     def greet(self, link: AgentLink) -> None:
-        """Wait for ``link``'s agent to connect and tell it what to build (once)."""
-        if link.name in self._greeted:
-            return
-        self._greeted.add(link.name)
+        """Before the first request to ``link``'s agent: wait for it to connect and tell it
+        what to build."""
         assert self.hub is not None
         self.hub.wait_for([link.name], self.connect_s)
         answer = link.hello(self.hello)
@@ -124,27 +121,13 @@ class AgentPlan:
 
     def close(self) -> None:
         """Tell every agent the run is over; undeclare the hub's keys."""
-        greeted = [link for link in self.links.values() if link.name in self._greeted and link.alive]
+        greeted = [link for link in self.links.values() if link.greeted and link.alive]
         for link in greeted:
             link.bye()
         if self.hub is not None:
             # let them go first, so none mistakes the kernel's leaving for a crash
             self.hub.wait_gone([link.name for link in greeted], 5.0)
             self.hub.close()
-
-
-class _GreetingLink(AgentLink):
-    """An :class:`AgentLink` that greets its agent before its first request."""
-
-    def __init__(self, plan: AgentPlan, name: str) -> None:
-        assert plan.hub is not None
-        super().__init__(plan.sim, name, plan.hub.channel(name), plan.reply_s)
-        self._plan = plan
-
-    def call(self, request: dict[str, Any]) -> Any:
-        if request.get("op") != "hello" and self.name not in self._plan._greeted:
-            self._plan.greet(self)
-        return super().call(request)
 
 
 # -- the agent process ------------------------------------------------------------

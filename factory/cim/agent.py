@@ -195,9 +195,9 @@ class AgentSession:
 
     Args:
         channel: the channel to the kernel.
-        load: ``load(hello)`` builds the model the kernel's hello describes on the given
-            :class:`Simulation` factory and returns ``(model, computers by name)``;
-            see :func:`factory.agent.serve`.
+        build: ``build(hello, env)`` builds the model the kernel's hello describes on a
+            simulation running on ``env`` and returns ``(model, computers by name)``
+            (see :func:`factory.agents.serve`).
     """
 
     def __init__(self, channel: Channel, build: Callable[[dict[str, Any], AgentEnvironment], Any]) -> None:

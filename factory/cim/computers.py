@@ -127,18 +127,23 @@ class Computer(DeviceController):
         self.endpoint = Endpoint(
             ctx.bus, self.path, self._deliver, host=self.path, ack_timeout_s=config.ack_timeout, retries=config.retries
         )
-        self.devices: list[EquipmentNode] = []
-        for name in config.controls:
+        self.devices = self._claim_devices(ctx)
+        #: The local I/O to its devices (an agent's computer gets one that asks the kernel).
+        self.io = DeviceIo(self.devices)
+        ctx.computers[config.name] = self
+
+    def _claim_devices(self, ctx: CimContext) -> list[EquipmentNode]:
+        """Become the controller of the devices in ``controls`` (in that order)."""
+        devices: list[EquipmentNode] = []
+        for name in self.config.controls:
             device = ctx.nodes[name]
             if not isinstance(device, EquipmentNode):
                 raise ValueError(f"{self.path}: {name!r} is not a device with servers")
             if device.controller is not None:
                 raise ValueError(f"{self.path}: {name!r} is already controlled")
             device.controller = self
-            self.devices.append(device)
-        #: The local I/O to its devices (an agent's computer gets one that asks the kernel).
-        self.io = DeviceIo(self.devices)
-        ctx.computers[config.name] = self
+            devices.append(device)
+        return devices
 
     # -- messages ------------------------------------------------------------
     def send(self, dest: str, message: Message) -> simpy.Event:

@@ -22,6 +22,7 @@ import contextlib
 import json
 import logging
 import math
+from collections.abc import Callable
 from typing import Any
 
 import simpy
@@ -78,10 +79,21 @@ class AgentLink:
         name: the agent's name.
         channel: the channel to it.
         reply_s: wall-clock seconds to wait for an answer before the agent counts as lost.
+        before_first: called with the link before its first request (to greet the agent).
     """
 
-    def __init__(self, sim: Simulation, name: str, channel: Channel, reply_s: float = 60.0) -> None:
+    def __init__(
+        self,
+        sim: Simulation,
+        name: str,
+        channel: Channel,
+        reply_s: float = 60.0,
+        before_first: Callable[[AgentLink], None] | None = None,
+    ) -> None:
         self.sim = sim
+        self.before_first = before_first
+        #: Whether the first request (the hello) has been sent.
+        self.greeted = False
         self.name = name
         self.channel = channel
         self.reply_s = reply_s
@@ -100,6 +112,10 @@ class AgentLink:
         return its answer. Raises :class:`AgentLost` if the agent is gone."""
         if not self.alive:
             raise AgentLost(self.name)
+        if not self.greeted:
+            self.greeted = True
+            if self.before_first is not None:
+                self.before_first(self)
         request["t"] = self.sim.now
         self.n_requests += 1
         self.channel.send(json.dumps(request, separators=(",", ":")).encode())
@@ -229,15 +245,7 @@ class RemoteComputer(Computer):
         ctx.network.add_host(self.path, config.area)
         ctx.bus.attach(self.path, self._deliver, self.path)
         link.bus = ctx.bus
-        self.devices: list[EquipmentNode] = []
-        for name in config.controls:
-            device = ctx.nodes[name]
-            if not isinstance(device, EquipmentNode):
-                raise ValueError(f"{self.path}: {name!r} is not a device with servers")
-            if device.controller is not None:
-                raise ValueError(f"{self.path}: {name!r} is already controlled")
-            device.controller = self
-            self.devices.append(device)
+        self.devices = self._claim_devices(ctx)
         #: The devices' I/O in the kernel (the agent's computer reaches it through effects).
         self.local_io = DeviceIo(self.devices)
         self.io = self.local_io
