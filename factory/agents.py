@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -132,7 +132,13 @@ class AgentPlan:
 
 # -- the agent process ------------------------------------------------------------
 def serve(
-    endpoint: str, name: str, *, scenario: str | None = None, connect_s: float = 30.0, wait_s: float = 600.0
+    endpoint: str,
+    name: str,
+    *,
+    scenario: str | None = None,
+    connect_s: float = 30.0,
+    wait_s: float = 600.0,
+    on_ready: Callable[[str, list[str]], None] | None = None,
 ) -> int:
     """Run agent ``name``: connect to the hub at ``endpoint`` and serve the kernel until
     the run ends (returns 0) or the kernel vanishes (returns 1).
@@ -142,6 +148,8 @@ def serve(
             must have the same sha256 as the kernel's).
         connect_s: wall-clock seconds to keep trying to connect (the run may not be up yet).
         wait_s: wall-clock seconds to wait for the kernel's next request.
+        on_ready: called with the run's key and the controllers it runs once it has built
+            the model.
     """
     channel = connect_agent(endpoint, name, connect_s)
     try:
@@ -157,6 +165,8 @@ def serve(
             model = build(scn, sim, bus=bus, start=False)
             for comp in hello["computers"]:
                 channel.declare(f"cim/{comp}")
+            if on_ready is not None:
+                on_ready(str(hello["run"]), list(hello["computers"]))
             return model, model.computers
 
         session = AgentSession(channel, make)

@@ -255,7 +255,14 @@ def _agent(args: argparse.Namespace) -> int:
     if not re.match(r"^[A-Za-z0-9_-]+$", args.name):
         raise _BadArgument(f"--name: {args.name!r} (use letters, digits, _ and - only)")
     try:
-        return serve(args.connect, args.name, scenario=args.scenario, connect_s=args.wait)
+
+        def ready(run_key: str, computers: list[str]) -> None:
+            sys.stderr.write(f"agent {args.name}: running {', '.join(computers)} for run {run_key}\n")
+            sys.stderr.flush()
+
+        code = serve(args.connect, args.name, scenario=args.scenario, connect_s=args.wait, on_ready=ready)
+        sys.stderr.write(f"agent {args.name}: {'run over' if code == 0 else 'the simulation is gone'}\n")
+        return code
     except KeyboardInterrupt:
         return 130
     except ScenarioError:
