@@ -2,18 +2,21 @@
 
 Runs a pick-and-place robot and a placer (4 placements per board) for ``--until`` simulated seconds, once
 without ``robot_model`` and once with ``robot_model = { fidelity = "surrogate" }`` (the tables are built
-into a temporary cache first and not timed), best of ``--repeat`` runs, and prints the wall times and their
-ratio (target: at most 1.10). Printed, never asserted.
+into a temporary cache first and not timed). The two variants take turns (plain first, then surrogate
+first, ...), each run after a ``gc.collect()``; the best of ``--repeat`` runs of each is taken, in wall
+time (``time.perf_counter``) and in CPU time (``time.process_time``, the least disturbed by other load).
+Prints the times and their ratios (target: at most 1.10). Printed, never asserted.
 
 Run from the repository root::
 
     python benchmarks/robot_station.py
-    python benchmarks/robot_station.py --until 2e6 --repeat 5
+    python benchmarks/robot_station.py --until 2e6 --repeat 9
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import tempfile
 import time
@@ -52,36 +55,49 @@ def scenario(kind: str, model: str, until: float) -> factory.Scenario:
     return factory.loads_scenario(head + src + STATIONS[kind].format(model=model) + '[[sinks]]\nname = "out"\n')
 
 
-def best(scn: factory.Scenario, repeat: int) -> float:
-    walls = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        factory.run(scn, seed=1)
-        walls.append(time.perf_counter() - t0)
-    return min(walls)
+def timed(scn: factory.Scenario) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``factory.run`` (after a full garbage collection, not timed)."""
+    gc.collect()
+    w0, c0 = time.perf_counter(), time.process_time()
+    factory.run(scn, seed=1)
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def best(plain: factory.Scenario, surr: factory.Scenario, repeat: int) -> tuple[tuple[float, float], ...]:
+    """Best (wall s, CPU s) of ``repeat`` runs of each variant, the two taking turns."""
+    runs: dict[str, list[tuple[float, float]]] = {"plain": [], "surr": []}
+    for k in range(repeat):
+        order = [("plain", plain), ("surr", surr)]
+        for name, scn in order if k % 2 == 0 else order[::-1]:
+            runs[name].append(timed(scn))
+    return tuple((min(w for w, _ in r), min(c for _, c in r)) for r in runs.values())
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--until", type=float, default=1e6, help="simulated seconds per run (default 1e6)")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per variant, best taken (default 3)")
+    parser.add_argument("--repeat", type=int, default=5, help="runs per variant, best taken (default 5)")
     args = parser.parse_args(argv)
     for line in machine_facts():
         print(line)
     print()
     with tempfile.TemporaryDirectory() as cache:
         model = f'robot_model = {{ fidelity = "surrogate", cache_dir = "{Path(cache).as_posix()}" }}'
-        print(f"{'station':8} {'operations':>11} {'plain s':>9} {'surrogate s':>12} {'ratio':>7}")
+        print(f"best of {args.repeat}, wall (CPU) seconds")
+        print(f"{'station':8} {'operations':>11} {'plain s':>15} {'surrogate s':>15} {'ratio':>13}")
         for kind in STATIONS:
             plain = scenario(kind, "", args.until)
             surr = scenario(kind, model, args.until)
             t0 = time.perf_counter()
             res = factory.run(surr, seed=1)  # builds the tables (not timed)
             build = time.perf_counter() - t0
-            ops = int(res.stations.loc["R07", "robot_ops"])
-            t_plain, t_surr = best(plain, args.repeat), best(surr, args.repeat)
-            ratio = t_surr / t_plain
-            print(f"{kind:8} {ops:11d} {t_plain:9.3f} {t_surr:12.3f} {ratio:7.3f}   (first run {build:.1f} s)")
+            factory.run(plain, seed=1)  # warm-up (not timed)
+            ops = int(res.stations["robot_ops"].loc["R07"])
+            (wp, cp), (ws, cs) = best(plain, surr, args.repeat)
+            print(
+                f"{kind:8} {ops:11d} {wp:7.3f} ({cp:5.3f}) {ws:7.3f} ({cs:5.3f}) {ws / wp:6.3f} ({cs / cp:5.3f})"
+                f"   (first run {build:.1f} s)"
+            )
     return 0
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -178,26 +179,59 @@ def _frac(x: FloatArray, nodes: FloatArray) -> tuple[NDArray[np.intp], FloatArra
     n = len(nodes)
     if n == 1:
         return np.zeros(np.shape(x), dtype=np.intp), np.zeros(np.shape(x))
-    t = np.clip((x - nodes[0]) / (nodes[-1] - nodes[0]) * (n - 1), 0.0, n - 1)
-    i = np.minimum(t.astype(np.intp), n - 2)
+    t = np.subtract(x, nodes[0])
+    t /= nodes[-1] - nodes[0]
+    t *= n - 1
+    t = np.minimum(np.maximum(t, 0.0, out=t), n - 1, out=t) if np.ndim(t) else min(max(t, 0.0), n - 1.0)
+    i = np.minimum(np.asarray(t).astype(np.intp), n - 2)
     return i, t - i
 
 
-def _interp(table: FloatArray, coords: list[tuple[NDArray[np.intp], FloatArray]]) -> FloatArray:
-    """Multilinear interpolation of ``table`` (axes first, then values) at fractional coordinates."""
-    out: FloatArray | None = None
+def _corners(size: int, weight: Any) -> tuple[int, ...]:
+    """The corners (0 lower, 1 upper) of one axis that can carry weight: both, unless the axis has a
+    single node or the upper node's weight is one number, exactly 0 or 1 (the other corner adds 0)."""
+    if size == 1:
+        return (0,)
+    if np.ndim(weight) == 0:
+        if weight == 0.0:
+            return (0,)
+        if weight == 1.0:
+            return (1,)
+    return (0, 1)
+
+
+def _interp(table: FloatArray, coords: list[tuple[Any, Any]]) -> FloatArray:
+    """Multilinear interpolation of ``table`` (axes first, then values) at fractional coordinates.
+
+    ``coords`` holds one (lower node index, weight of the upper node) pair per axis, as :func:`_frac`
+    gives them; the pairs broadcast against each other (a scalar pair: the same point on that axis).
+    The corners are gathered from the flattened table by flat index (one ``take`` per corner); corners
+    of weight 0 (see :func:`_corners`) are left out, which changes no sum.
+    """
     d = len(coords)
-    for corner in range(1 << d):
-        idx = []
-        w: FloatArray = np.ones(np.shape(coords[0][1]))
-        for ax, (i, f) in enumerate(coords):
-            up = (corner >> ax) & 1
-            idx.append(np.minimum(i + up, table.shape[ax] - 1))
-            w = w * (f if up else 1.0 - f)
-        term = table[tuple(idx)] * (w[..., None] if table.ndim > d else w)
-        out = term if out is None else out + term
+    shape = table.shape[:d]
+    flat = table.reshape(math.prod(shape), -1)
+    strides = [math.prod(shape[ax + 1 :]) for ax in range(d)]
+    base: Any = 0
+    for (i, _), stride in zip(coords, strides, strict=True):
+        base = base + i * stride
+    out: FloatArray | None = None
+    axes = [_corners(shape[ax], coords[ax][1]) for ax in range(d)]
+    weights = [(1.0 - f if 0 in ax else None, f) for (_, f), ax in zip(coords, axes, strict=True)]
+    for corner in itertools.product(*axes):
+        w: Any = 1.0
+        off = 0
+        for ax, up in enumerate(corner):
+            w = w * weights[ax][up]
+            off += up * strides[ax]
+        term = np.take(flat, base + off, axis=0)
+        term *= np.asarray(w)[..., None]
+        if out is None:
+            out = term
+        else:
+            out += term
     assert out is not None
-    return out
+    return out if table.ndim > d else out[..., 0]
 
 
 class _Table:
@@ -273,6 +307,32 @@ class GripTable(_Table):
         r = 2 * mu * force_n / (mass_kg * float(self.g_a))
         coords = [_frac(mass_kg, self.mass_nodes), _frac(force_n, self.force_nodes), _frac(r, self.r_nodes)]
         return _interp(self.probs, coords), _interp(self.duration, coords)
+
+    def lookup_cum(self, mass_kg: FloatArray, mu: FloatArray, force_n: FloatArray) -> FloatArray:
+        """``(P(held), P(held) + P(dropped), duration s)`` stacked on a last axis of 3, at inputs that
+        broadcast together (e.g. mass and force ``(n, 1)``, friction ``(n, attempts)``).
+
+        The same multilinear interpolation as :meth:`lookup` (of the cumulative outcome probabilities),
+        in one pass over the corners: a uniform ``u`` gives held if ``u < P(held)``, dropped if
+        ``u < P(held) + P(dropped)``, else crushed.
+        """
+        m = np.asarray(mass_kg, dtype=float)
+        f = np.asarray(force_n, dtype=float)
+        r = (2.0 / float(self.g_a)) * np.asarray(mu, dtype=float) * (f / m)
+        coords = [_frac(m, self.mass_nodes), _frac(f, self.force_nodes), _frac(r, self.r_nodes)]
+        return _interp(self._cum_table(), coords)
+
+    def _cum_table(self) -> FloatArray:
+        """The table of :meth:`lookup_cum` (n_m, n_f, FINE, 3), made from ``probs`` and ``duration`` (and
+        made again if either array is replaced)."""
+        src = (id(self.probs), id(self.duration))
+        cached: tuple[tuple[int, int], FloatArray] | None = getattr(self, "_cum", None)
+        if cached is None or cached[0] != src:
+            p = self.probs
+            cum = np.stack([p[..., 0], p[..., 0] + p[..., 1], self.duration], axis=-1)
+            cached = (src, np.ascontiguousarray(cum))
+            self._cum = cached
+        return cached[1]
 
 
 class InsertTable(_Table):

@@ -42,9 +42,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple
 
 import numpy as np
 import simpy
@@ -101,7 +100,8 @@ __all__ = [
 NonNegReal = Annotated[
     float, PlainValidator(lambda v: _real(v, False)), WithJsonSchema({"type": "number"}), DocType("number >= 0")
 ]
-_BLOCK = 1024
+#: Operations per block of random draws (and of vectorised surrogate outcomes).
+_BLOCK = 4096
 FloatArray = NDArray[np.float64]
 
 
@@ -214,12 +214,14 @@ def check_robot_model(cfg: Any) -> None:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class RobotOutcome:
+class RobotOutcome(NamedTuple):
     """One pick-and-place: final ``grip`` outcome (held / dropped / crushed), grip ``attempts``, total grip
     episode time ``duration_s`` (s), ``extra_s`` (s) the time of the re-picks (attempts after the first), placement
     ``error_m`` (m, nan unless held), ``insertion`` outcome (or None) and whether the placement is a
-    ``defect`` (error beyond the tolerance or a failed insertion)."""
+    ``defect`` (error beyond the tolerance or a failed insertion).
+
+    A named tuple (immutable): the surrogate keeps a block of plain tuples of the fields and makes each
+    outcome from its tuple with ``tuple.__new__`` (no Python-level call per operation)."""
 
     grip: str
     attempts: int
@@ -230,8 +232,23 @@ class RobotOutcome:
     defect: bool
 
 
+#: ``tuple.__new__``: a :class:`RobotOutcome` from a tuple of its fields, without a Python call.
+_new_tuple = tuple.__new__
+#: Outcome names by code, as object arrays (a block of codes becomes a list of names in one step).
+_GRIP_NAMES = np.array(GRIP_OUTCOMES, dtype=object)
+_INSERT_NAMES = np.array((None, *INSERT_OUTCOMES), dtype=object)  # index: code + 1 (-1: no insertion)
+
+
 class RobotSubsim:
-    """The sub-simulations of one robot (see the module docstring); ``prefix`` names its streams."""
+    """The sub-simulations of one robot (see the module docstring); ``prefix`` names its streams.
+
+    Random inputs are drawn per stream in blocks of ``_BLOCK`` operations (:meth:`_draw`); at
+    ``fidelity = "surrogate"`` the outcomes of the rest of a block are worked out at once for the
+    robot's current state (:meth:`_compute`, vectorised) and again whenever that state changes (wear
+    reset, a new robot or program, a fault). :meth:`operate` and :meth:`place` then only hand them out:
+    ready-made :class:`RobotOutcome` tuples and running sums of defects and extra time. Counters are
+    folded in from the block's arrays when read (:meth:`_fold`).
+    """
 
     def __init__(
         self,
@@ -243,21 +260,30 @@ class RobotSubsim:
     ) -> None:
         self.sim, self.prefix, self.cfg = sim, prefix, cfg
         self.grip_table, self.insert_table = grip_table, insert_table
-        self._gspec, self._ispec = cfg.grip_spec(), cfg.insert_spec()
+        self._gspec = cfg.grip_spec()
+        self._ispec = cfg.insert_spec() if cfg.insertion else None
         self._streams = {n: sim.stream(f"{prefix}/{n}") for n in ("mass", "friction", "wear", "repeatability")}
         self._streams["outcome"] = sim.stream(f"{prefix}/outcome")
         self._streams["target"] = sim.stream(f"{prefix}/target")
         self._reteach = cfg.reteach.sampler(sim.stream(f"{prefix}/reteach"))
-        self.wear = 0.0
+        self._surrogate = cfg.fidelity == "surrogate"
+        #: Grip force wear (share) before operation ``_wi`` of the block; see :attr:`wear`.
+        self._wear = 0.0
+        self._wi = 0
         self._loss: dict[object, float] = {}
         self.pending = False
+        #: Next operation of the block; outcomes are computed for [_j0, _done), folded for [_j0, _folded).
         self._i = _BLOCK
         self._done = 0
+        self._j0 = self._folded = 0
+        #: Operations below ``_ready`` (``_pready``) have their outcomes (running sums) ready (0: none).
+        self._ready = self._pready = 0
         self._raw: dict[str, Any] = {}
         self._arr: dict[str, Any] = {}
         self._inc: list[float] = []
-        self._lists: tuple[list[Any], ...] = ()
-        self._j0 = self._folded = 0
+        self._rows: list[Any] = []
+        self._cbad: list[int] = []
+        self._cextra: list[float] = []
         self.arm = Arm(
             sim,
             prefix,
@@ -271,6 +297,27 @@ class RobotSubsim:
         self.reset(0.0)
 
     # -- robot state -------------------------------------------------------------------------------------
+    @property
+    def wear(self) -> float:
+        """Share of the grip force lost to wear before the next operation."""
+        self._sync_wear()
+        return self._wear
+
+    @wear.setter
+    def wear(self, value: float) -> None:
+        self._sync_wear()
+        self._wear = value
+
+    def _sync_wear(self) -> None:
+        """Add the wear of the operations done since the last sync (in order, one by one)."""
+        i, wi = self._i, self._wi
+        if wi < i and self._inc:
+            w = self._wear
+            for v in self._inc[wi:i]:
+                w += v
+            self._wear = w
+        self._wi = i
+
     def replace_robot(self) -> None:
         """A new robot is installed (its program is made at :meth:`prepare`)."""
         self.arm.replace_robot()
@@ -323,7 +370,9 @@ class RobotSubsim:
 
     # -- operations ---------------------------------------------------------------------------------------
     def _draw(self) -> None:
+        """Draw the random inputs of the next ``_BLOCK`` operations, one vectorised call per stream."""
         self._fold()
+        self._sync_wear()
         c, s, a = self.cfg, self._streams, self.cfg.retries + 1
         self._raw = {
             "mass": c.mass_kg * (1 + c.mass_tolerance * s["mass"].uniform(-1, 1, _BLOCK)),
@@ -333,59 +382,137 @@ class RobotSubsim:
             "target": s["target"].integers(0, c.targets, _BLOCK),
             "u": s["outcome"].random((_BLOCK, a + 1)),
         }
-        self._inc = self._raw["wear"].tolist()
-        self._i = self._done = self._j0 = self._folded = 0
+        self._inc = self._raw["wear"].tolist() if c.wear_per_op > 0 else []
+        self._i = self._done = self._j0 = self._folded = self._wi = 0
+        self._ready = self._pready = 0
+        self._arr = {}
 
     def _invalidate(self) -> None:
+        """The robot's state changed: outcomes not yet handed out are worked out again."""
         self._done = self._i
+        self._ready = self._pready = 0
 
     def _force(self, wear: Any) -> Any:
+        """Squeeze force per finger, N, at the given wear share(s)."""
         loss = math.prod(1 - v for v in self._loss.values())
         return self.cfg.force_n * np.maximum(0.05, 1 - wear) * loss
 
     def _compute(self) -> None:
-        """Surrogate outcomes of the rest of the block for the current state (vectorized)."""
+        """Surrogate outcomes of the rest of the block for the current state (vectorized).
+
+        Attempt by attempt: every operation grips once; those that dropped the part grip again with
+        the next friction draw, up to ``retries`` times (a uniform ``u`` of the ``outcome`` stream per
+        attempt decides held / dropped / crushed from the interpolated probabilities)."""
         self._fold()
+        self._sync_wear()
         i, raw, cfg = self._i, self._raw, self.cfg
-        inc = raw["wear"][i:]
-        wear = self.wear + np.concatenate([[0.0], np.cumsum(inc[:-1])])
-        mu = raw["mu"][i:]
-        force = np.broadcast_to(self._force(wear)[:, None], mu.shape)
-        assert self.grip_table is not None
-        p, dur = self.grip_table.lookup(np.broadcast_to(raw["mass"][i:, None], mu.shape), mu, force)
-        u = raw["u"][i:, :-1]
-        code = np.where(u < p[..., 0], 0, np.where(u < p[..., 0] + p[..., 1], 1, 2))
-        stop = code != 1
-        k = np.where(stop.any(axis=1), stop.argmax(axis=1), code.shape[1] - 1)
-        rows = np.arange(len(k))
-        final = code[rows, k]
-        used = np.arange(code.shape[1])[None, :] <= k[:, None]
-        total = (dur * used).sum(axis=1)
-        lat, tilt, err = self._geometry(raw["target"][i:], raw["rep"][i:])
+        n = _BLOCK - i
+        force: Any
+        if cfg.wear_per_op > 0:
+            cum = np.cumsum(raw["wear"][i:])
+            wear = np.empty(n)
+            wear[0] = self._wear
+            wear[1:] = self._wear + cum[:-1]
+            force = self._force(wear)
+        else:
+            force = float(self._force(self._wear))  # one force for the whole block
+        mass, mu, u = raw["mass"][i:], raw["mu"][i:], raw["u"][i:]
+        a = mu.shape[1]
+        table = self.grip_table
+        assert table is not None
+        final = np.empty(n, dtype=np.int64)
+        attempts = np.empty(n, dtype=np.int64)
+        extra = np.zeros(n)
+        first = np.zeros(n)
+        rows: Any = None  # the operations still gripping (None: all of them)
+        m, f = mass, force
+        for t in range(a):
+            if rows is None:
+                look = table.lookup_cum(m, mu[:, t], f)
+                ut = u[:, t]
+            else:
+                look = table.lookup_cum(m, mu[rows, t], f)
+                ut = u[rows, t]
+            code = (ut >= look[:, 0]).view(np.int8) + (ut >= look[:, 1]).view(np.int8)
+            if rows is None:
+                first = look[:, 2]
+            else:
+                extra[rows] += look[:, 2]
+            go = code == 1
+            if t == a - 1:
+                go[:] = False
+            stop = ~go
+            at = np.arange(n)[stop] if rows is None else rows[stop]
+            final[at] = code[stop]
+            attempts[at] = t + 1
+            if not go.any():
+                break
+            rows = np.flatnonzero(go) if rows is None else rows[go]
+            m = m[go]
+            if np.ndim(f):
+                f = f[go]
+        total = first + extra
         held = final == 0
-        err_mm = np.where(held, err * 1e3, np.nan)
+        if cfg.insertion:
+            lat, tilt, err = self._geometry(raw["target"][i:], raw["rep"][i:])
+        else:
+            err = self._error(raw["target"][i:], raw["rep"][i:])
+        err_m = np.where(held, err, np.nan)
+        err_mm = err_m * 1e3
         bad_place = held & (err_mm > cfg.place_tolerance_mm)
-        ins = np.full(len(k), -1)
+        ins = np.full(n, -1)
         if cfg.insertion:
             assert self.insert_table is not None
             pi = np.cumsum(self.insert_table.lookup(lat, tilt), axis=-1)
             ins = np.where(held, (raw["u"][i:, -1:] >= pi[:, :-1]).sum(axis=1), -1)
         defect = ~held | bad_place | (ins > 0)
-        extra = total - dur[:, 0]
         self._arr = {
-            "attempts": k + 1,
-            "drops": ((code == 1) & used).sum(axis=1),
+            "attempts": attempts,
+            "drops": attempts - 1 + (final == 1),
             "lost": ~held,
             "crushes": final == 2,
             "place_defects": bad_place,
             "defects": defect,
             "err_mm": err_mm,
             "ins": ins,
+            "final": final,
+            "total": total,
+            "extra": extra,
+            "err_m": err_m,
         }
-        self._defect, self._extra = defect.tolist(), extra.tolist()
-        self._lists = (final.tolist(), (k + 1).tolist(), total.tolist(), err_mm.tolist(), ins.tolist())
         self._j0 = self._folded = i
         self._done = _BLOCK
+        self._ready = self._pready = 0
+
+    def _make_outcomes(self) -> None:
+        """The fields of the :class:`RobotOutcome` of every computed operation, as plain tuples indexed by
+        operation (``_rows``); :meth:`operate` makes the outcome from its row. (Plain tuples of numbers and
+        strings leave the garbage collector's lists at its next pass; named tuples would stay on them.)"""
+        arr = self._arr
+        rows = zip(
+            _GRIP_NAMES[arr["final"]].tolist(),
+            arr["attempts"].tolist(),
+            arr["total"].tolist(),
+            arr["extra"].tolist(),
+            arr["err_m"].tolist(),
+            _INSERT_NAMES[arr["ins"] + 1].tolist(),
+            arr["defects"].tolist(),
+            strict=True,
+        )
+        self._rows = [None] * self._j0
+        self._rows.extend(rows)
+        self._ready = self._done
+
+    def _make_sums(self) -> None:
+        """Running sums of defects and extra time (s) over the computed operations, indexed by operation:
+        operations ``[i, e)`` have ``_cbad[e] - _cbad[i]`` defects and ``_cextra[e] - _cextra[i]`` s."""
+        arr, j0 = self._arr, self._j0
+        cbad = np.zeros(_BLOCK + 1, dtype=np.int64)
+        np.cumsum(arr["defects"], out=cbad[j0 + 1 :])
+        cextra = np.zeros(_BLOCK + 1)
+        np.cumsum(arr["extra"], out=cextra[j0 + 1 :])
+        self._cbad, self._cextra = cbad.tolist(), cextra.tolist()
+        self._pready = self._done
 
     def _fold(self) -> None:
         """Add the surrogate outcomes consumed since the last fold to the counters."""
@@ -402,10 +529,16 @@ class RobotSubsim:
             setattr(self, name, getattr(self, name) + int(arr[name][a:b].sum()))
         err = arr["err_mm"][a:b]
         self._err_blocks.append(err[~np.isnan(err)])
-        ins = arr["ins"][a:b]
-        for j in range(len(INSERT_OUTCOMES)):
-            self.insert_outcomes[j] += int((ins == j).sum())
+        if self.cfg.insertion:
+            ins = arr["ins"][a:b]
+            for j in range(len(INSERT_OUTCOMES)):
+                self.insert_outcomes[j] += int((ins == j).sum())
         self._folded = self._i
+
+    def _error(self, target: Any, rep: Any) -> Any:
+        """Placement error norm (m) at the given targets with the given repeatability noise (m)."""
+        e = self.arm.sys_dp[target] + rep
+        return np.sqrt(np.einsum("...i,...i->...", e, e))
 
     def _geometry(self, target: Any, rep: Any) -> tuple[Any, Any, Any]:
         """Lateral error (mm), tilt in the error's plane (rad), placement error norm (m)."""
@@ -415,37 +548,40 @@ class RobotSubsim:
         ux, uy = e[..., 0] / safe, e[..., 1] / safe
         dphi = self.arm.sys_dphi[target]
         tilt = -uy * dphi[..., 0] + ux * dphi[..., 1]
-        return lat * 1e3, tilt, np.linalg.norm(e, axis=-1)
+        return lat * 1e3, tilt, np.sqrt(np.einsum("...i,...i->...", e, e))
 
     def operate(self) -> RobotOutcome:
         """One pick-and-place (see the module docstring)."""
+        i = self._i
+        if i < self._ready:  # the surrogate's outcome is ready
+            self._i = i + 1
+            return _new_tuple(RobotOutcome, self._rows[i])
+        return self._operate()
+
+    def _operate(self) -> RobotOutcome:
+        """:meth:`operate` when the outcome is not ready: a new block, new outcomes or the physics."""
         if self._i >= _BLOCK:
             self._draw()
-        i = self._i
-        if self.cfg.fidelity == "physics":
+        if not self._surrogate:
             return self._physics()
-        if self._done <= i:
+        if self._done <= self._i:
             self._compute()
-        self._i = i + 1
-        self.wear += self._inc[i]
-        j = i - self._j0
-        final, attempts, total, err_mm, ins = self._lists
-        name = INSERT_OUTCOMES[ins[j]] if ins[j] >= 0 else None
-        grip = GRIP_OUTCOMES[final[j]]
-        return RobotOutcome(grip, attempts[j], total[j], self._extra[j], err_mm[j] / 1e3, name, self._defect[j])
+        if self._ready <= self._i:
+            self._make_outcomes()
+        return self.operate()
 
     def _physics(self) -> RobotOutcome:
+        self._sync_wear()
         i, raw, cfg = self._i, self._raw, self.cfg
         codes: list[int] = []
         durs: list[float] = []
-        force = float(self._force(self.wear))
+        force = float(self._force(self._wear))
         for mu in raw["mu"][i].tolist():
             c, d = grip_physics(self._gspec, float(raw["mass"][i]), mu, force)
             codes.append(c)
             durs.append(d)
             if c != 1:
                 break
-        self.wear += self._inc[i]
         self._i = i + 1
         n, final = len(codes), codes[-1]
         self.ops += 1
@@ -458,7 +594,10 @@ class RobotSubsim:
             self.defects += 1
             return RobotOutcome(GRIP_OUTCOMES[final], n, sum(durs), sum(durs[1:]), math.nan, None, True)
         lat, tilt, err = self._geometry(raw["target"][i], raw["rep"][i])
-        ins = insert_physics(self._ispec, float(lat), float(tilt)) if cfg.insertion else None
+        ins = None
+        if cfg.insertion:
+            assert self._ispec is not None
+            ins = insert_physics(self._ispec, float(lat), float(tilt))
         err_mm = float(err) * 1e3
         self._err_blocks.append(np.array([err_mm]))
         bad_place = err_mm > cfg.place_tolerance_mm
@@ -469,11 +608,21 @@ class RobotSubsim:
             self.insert_outcomes[ins] += 1
         defect = bad_place or (ins is not None and ins != 0)
         self.defects += defect
-        return RobotOutcome("held", n, sum(durs), sum(durs[1:]), err_mm / 1e3, name, defect)
+        return RobotOutcome("held", n, sum(durs), sum(durs[1:]), float(err), name, defect)
 
     def place(self, n: int) -> tuple[int, float]:
         """``n`` placements of a placer: (defective placements, extra time s); a lost part is a defect."""
-        if self.cfg.fidelity == "physics":
+        i = self._i
+        e = i + n
+        if i < self._pready and e <= self._pready:  # all n outcomes are ready
+            self._i = e
+            cbad, cextra = self._cbad, self._cextra
+            return cbad[e] - cbad[i], cextra[e] - cextra[i]
+        return self._place(n)
+
+    def _place(self, n: int) -> tuple[int, float]:
+        """:meth:`place` across blocks, with new outcomes or with the physics."""
+        if not self._surrogate:
             outs = [self.operate() for _ in range(n)]
             return sum(o.defect for o in outs), sum(o.extra_s for o in outs)
         bad, extra = 0, 0.0
@@ -482,13 +631,12 @@ class RobotSubsim:
                 self._draw()
             if self._done <= self._i:
                 self._compute()
-            i = self._i
-            m = min(n, _BLOCK - i)
-            a = i - self._j0
-            bad += sum(self._defect[a : a + m])
-            extra += sum(self._extra[a : a + m])
-            self.wear += sum(self._inc[i : i + m])
-            self._i = i + m
+            if self._pready <= self._i:
+                self._make_sums()
+            m = min(n, self._pready - self._i)
+            b, x = self.place(m)
+            bad += b
+            extra += x
             n -= m
         return bad, extra
 
@@ -562,7 +710,8 @@ def make_robot_subsims(node: EquipmentNode, cfg: RobotModelConfig | None) -> lis
     rec = node.sim.recorder
     if replace_on:
         rec.watch("repair", on_repair)
-    rec.watch("maintenance", on_maintenance)
+    if getattr(node.config, "maintenance", None) is not None:  # only scheduled maintenance logs it
+        rec.watch("maintenance", on_maintenance)
     return subs
 
 

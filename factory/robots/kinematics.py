@@ -285,15 +285,13 @@ class SerialRobot:
         F = self.frames(q)
         if F.ndim != 3:
             raise ValueError("jacobian takes one configuration")
-        pe = F[-1, :3, 3]
-        J = np.zeros((6, self.n))
-        for i, lk in enumerate(self.links):
-            z = F[i, :3, 2]
-            if lk.kind == "R":
-                J[:3, i] = np.cross(z, pe - F[i, :3, 3])
-                J[3:, i] = z
-            else:
-                J[:3, i] = z
+        n = self.n
+        z = F[:n, :3, 2]  # joint axes (n, 3)
+        r = F[-1, :3, 3] - F[:n, :3, 3]  # from each joint's frame origin to the tool point (n, 3)
+        rev = np.array([lk.kind == "R" for lk in self.links])
+        J = np.zeros((6, n))
+        J[:3] = np.where(rev, np.cross(z, r).T, z.T)  # revolute: z x r; prismatic: z
+        J[3:] = np.where(rev, z.T, 0.0)
         return J
 
     # -- inverse kinematics ---------------------------------------------------------------------------------

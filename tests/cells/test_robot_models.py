@@ -74,7 +74,7 @@ def robot(
 
 
 def row(res: factory.RunResult, name: str = "R07") -> dict[str, float]:
-    return res.stations.loc[name].to_dict()
+    return {str(k): v for k, v in res.stations.loc[name].to_dict().items()}
 
 
 # -- configuration -------------------------------------------------------------------------------------------
@@ -181,7 +181,9 @@ def test_tables_are_cached_by_the_hash_of_the_physics(cache: Path) -> None:
     ("programming", "column", "low", "high"),
     [("taught", "robot_reteach_s", 1200.0, 1800.0), ("offline-calibrated", "robot_calibration_s", 600.0, 600.0)],
 )
-def test_a_replaced_robot_is_retaught_or_calibrated(cache: Path, programming: str, column: str, low, high) -> None:
+def test_a_replaced_robot_is_retaught_or_calibrated(
+    cache: Path, programming: str, column: str, low: float, high: float
+) -> None:
     failures = 'failures = { name = "arm", ttf = "3000s", ttr = "100s" }'
     model = f'programming = "{programming}", replace_on = ["arm"], {GRIP}'
     res = robot(cache, model, until="5000s", failures=failures)
@@ -218,3 +220,56 @@ def test_same_seed_same_digest_and_physics_mode_matches_geometry(cache: Path) ->
     r = row(a)
     assert r["robot_ops"] > 0 and 0.5 < r["robot_place_error_p50_mm"] < 5.0
     assert r["robot_lost"] == r["parts_scrapped"]
+
+
+# -- the surrogate's vectorised fast path ------------------------------------------------------------------------
+def test_cumulative_lookup_matches_the_outcome_probabilities(cache: Path) -> None:
+    cfg = RobotModelConfig.model_validate({"force_n": 1.2, "lift_mm": 20, "transfer_mm": 20, "retries": 1})
+    robot(cache, GRIP, until="20s")  # builds the table
+    table = load_or_build(cfg.grip_spec(), cache)
+    rng = np.random.default_rng(3)
+    n = 500
+    mass = rng.uniform(0.085, 0.115, n)  # also beyond the table's range (clamped)
+    mu = rng.uniform(0.2, 0.8, n)
+    for force in (rng.uniform(0.3, 1.3, n), np.full(n, 1.2)):
+        p, dur = table.lookup(mass, mu, force)
+        cum = table.lookup_cum(mass, mu, force)
+        np.testing.assert_allclose(cum[:, 0], p[:, 0], atol=1e-12)
+        np.testing.assert_allclose(cum[:, 1], p[:, 0] + p[:, 1], atol=1e-12)
+        np.testing.assert_allclose(cum[:, 2], dur, rtol=1e-12)
+        assert np.all(cum[:, 0] <= cum[:, 1])
+    scalar = table.lookup_cum(mass, mu, 1.2)  # one force for all: the corners of weight 0 are left out
+    np.testing.assert_allclose(scalar, table.lookup_cum(mass, mu, np.full(n, 1.2)), atol=1e-12)
+
+
+def test_operate_and_place_hand_out_the_same_outcomes(cache: Path) -> None:
+    from factory.cells.robotics import RobotSubsim
+
+    cfg = RobotModelConfig.model_validate(
+        {"force_n": 1.2, "lift_mm": 20, "transfer_mm": 20, "retries": 1, "wear_per_op": 2e-4, "cache_dir": str(cache)}
+    )
+    gt = load_or_build(cfg.grip_spec(), cache)
+    subs = [RobotSubsim(factory.Simulation(5), "cells/R07", cfg, gt) for _ in range(2)]
+    one, many = subs
+    outs = []
+    bad = extra = 0.0
+    for k in range(1500):  # crosses a block; a fault and a wear reset in the middle (outcomes made again)
+        if k == 700:
+            for s in subs:
+                s.set_loss("f", 0.3)
+        if k == 1100:
+            for s in subs:
+                s.reset_wear()
+        outs.append(one.operate())
+        if k % 4 == 3:
+            b, x = many.place(4)
+            bad += b
+            extra += x
+    assert all(isinstance(o.grip, str) and o.grip in ("held", "dropped", "crushed") for o in outs)
+    assert bad == sum(o.defect for o in outs)
+    assert extra == pytest.approx(sum(o.extra_s for o in outs), rel=1e-12)
+    np.testing.assert_array_equal(one.errors, many.errors)  # reading the errors folds the counters in
+    for name in ("ops", "attempts", "drops", "repicks", "lost", "defects"):
+        assert getattr(one, name) == getattr(many, name), name
+    assert one.ops == 1500 and one.drops > 0
+    assert one.wear == pytest.approx(many.wear)
