@@ -51,6 +51,7 @@ __all__ = [
     "AgentSession",
     "Channel",
     "EffectRecorder",
+    "KernelGone",
     "RemoteIo",
     "recipe_from_json",
     "recipe_to_json",
@@ -64,6 +65,10 @@ PROTOCOL = 1
 
 class AgentError(RuntimeError):
     """The kernel and an agent disagree (a protocol error or a desynchronised schedule)."""
+
+
+class KernelGone(Exception):
+    """The kernel vanished (its liveliness token is gone) or said nothing for too long."""
 
 
 class Channel(Protocol):
@@ -231,7 +236,7 @@ class AgentSession:
         self._reply({"op": "read", "fx": fx, **request})
         answer = self._take()
         if answer is None:
-            raise AgentError("the kernel went away during a read")
+            raise KernelGone
         return answer
 
     # -- serving -------------------------------------------------------------
@@ -248,6 +253,9 @@ class AgentSession:
             self.n_requests += 1
             try:
                 ret = self._serve(op, req)
+            except KernelGone:
+                log.warning("agent: the kernel is gone")
+                return 1
             except Exception as exc:  # the kernel reports it and stops the run
                 log.exception("agent: %s failed", op)
                 self._reply({"op": "error", "error": f"{type(exc).__name__}: {exc}"})
