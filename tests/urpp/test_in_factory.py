@@ -120,13 +120,13 @@ def test_on_the_bandit_line_a_faulty_node_is_diagnosed_and_reported_to_the_cell(
     scn = factory.loads_scenario(text, str(root / "scenarios" / "bandit.toml"))
     res = factory.run(
         scn,
-        until="40m",
+        until="16m",  # the front robots are at work from about 5 minutes on
         warmup="0s",
         faults=[
             {
                 "kind": "urpp-node",
                 "target": "urpp/node/1",
-                "at": "20m",
+                "at": "11m",
                 "duration": "1h",
                 "params": {"persistence": "permanent"},
             }
@@ -141,7 +141,7 @@ def test_on_the_bandit_line_a_faulty_node_is_diagnosed_and_reported_to_the_cell(
     assert k["urpp_agreed_wrong"] == 0 and k["urpp_no_majority"] == 0 and k["urpp_deadline_miss"] == 0
     alarms = res.events[(res.events["kind"] == "alarm") & res.events["info"].str.startswith("urpp-node-declared")]
     assert len(alarms) >= 1 and set(alarms["info"]) == {"urpp-node-declared:urpp/node/1"}
-    assert 1200.0 < alarms["time_s"].min() <= 1200.0 + 300.0 + 1.0  # the next 5-minute status poll
+    assert 660.0 < alarms["time_s"].min() <= 660.0 + 300.0 + 1.0  # the next 5-minute status poll
     f = res.faults.set_index("target")
     assert f.loc["urpp/node/1", "detected_by"] in set(alarms["entity"])
 
