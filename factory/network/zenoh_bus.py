@@ -13,11 +13,14 @@ arrives (latency, bandwidth, cut links, drops: the same model as
   ``factory/<run>/<area>/<receiver>/<message type>``, its payload in the message
   schema's canonical JSON, its attachment ``[source path, sequence, message id,
   attempt, receiver path, type, send time]``;
-* the receiver's session puts what arrives into an inbox; when the simulated
-  network says the message has arrived, the bus's admission step takes it from
-  the inbox — waiting (in wall-clock time) only if zenoh has not delivered it
-  yet — and decodes what came over zenoh. Simulated time never passes a
-  delivery that has not been received. Receivers are fed only from the inbox.
+* what arrives waits in the receiving session's zenoh queue (a FIFO channel: no
+  Python callback per message competing with the simulation for the
+  interpreter); when the simulated network says the message has arrived, the
+  bus's admission step drains the queues into an inbox and takes it from there —
+  waiting (in wall-clock time: polling for ``_SPIN_S``, then sleeping between
+  polls) only if zenoh has not delivered it yet — and decodes what came over
+  zenoh. Simulated time never passes a delivery that has not been received.
+  Receivers are fed only from the inbox.
 
 Everything the simulation does is decided by simulated time and the (source,
 sequence) order of the admission step, so a zenoh run has the same digest as the
@@ -75,6 +78,8 @@ TELEMETRY_KEY = "factory/{run}/@telemetry"
 INJECT_KEY = "factory/{run}/@inject"
 
 _UNIX_PATH_MAX = 107  # sun_path holds 108 bytes with the terminating NUL
+_SPIN_S = 0.002  # wall seconds to poll for a message not received yet before sleeping between polls
+_FIFO = 1 << 20  # messages a session's queue holds (more than ever are in flight at once)
 _counter = itertools.count()
 
 
@@ -155,12 +160,12 @@ class ZenohBus(Bus):
         self._zenoh = zenoh
         self._block = zenoh.CongestionControl.BLOCK
         self._drop = zenoh.CongestionControl.DROP
-        self._cv = threading.Condition()
         self._inbox: dict[tuple[str, int], bytes] = {}
         self._dropped: set[tuple[str, int]] = set()
         self._area_of: dict[str, str] = {}
         self._sessions: dict[str, Any] = {}
         self._subscribers: list[Any] = []
+        self._fifos: list[Any] = []
         self._publishers: dict[tuple[str, str, str], Any] = {}
         self._closed = False
         hub_conf = _base_config("router", self.options.config_file)
@@ -172,7 +177,11 @@ class ZenohBus(Bus):
                 session = zenoh.open(client_config(self.endpoint))
                 self._sessions[area] = session
                 key = f"factory/{run}/{area}/**"
-                self._subscribers.append(session.declare_subscriber(key, self._received))
+                # samples wait in zenoh's own queue until the simulation takes them (no Python
+                # callback per message competing with the simulation for the interpreter)
+                sub = session.declare_subscriber(key, zenoh.handlers.FifoChannel(_FIFO))
+                self._subscribers.append(sub)
+                self._fifos.append(sub)
             self._telemetry = self.hub.declare_publisher(TELEMETRY_KEY.format(run=run), congestion_control=self._drop)
             for key in (INJECT_KEY.format(run=run), "factory/@inject"):
                 self._subscribers.append(self.hub.declare_subscriber(key, self._injection))
@@ -192,13 +201,19 @@ class ZenohBus(Bus):
         except (ValueError, TypeError):
             log.warning("zenoh: a message without a valid attachment on %s was ignored", sample.key_expr)
             return
-        payload = sample.payload.to_bytes()
-        with self._cv:
-            if key in self._dropped:
-                self._dropped.discard(key)
-                return
-            self._inbox[key] = payload
-            self._cv.notify_all()
+        if key in self._dropped:
+            self._dropped.discard(key)
+            return
+        self._inbox[key] = sample.payload.to_bytes()
+
+    def _drain(self) -> None:
+        """Take every message the sessions have received so far into the inbox."""
+        take = self._received
+        for fifo in self._fifos:
+            sample = fifo.try_recv()
+            while sample is not None:
+                take(sample)
+                sample = fifo.try_recv()
 
     @property
     def on_inject(self) -> Callable[[bytes], None] | None:
@@ -265,29 +280,42 @@ class ZenohBus(Bus):
 
     def _lost(self, header: Header, record: MessageRecord, link: str) -> None:
         key = (header.source, header.seq)
-        with self._cv:
-            if self._inbox.pop(key, None) is None:
-                self._dropped.add(key)
+        self._drain()
+        if self._inbox.pop(key, None) is None:
+            self._dropped.add(key)
         self.lost(record, link)
 
     def receive(self, header: Header, payload: bytes) -> bytes:
         """The bytes that came over zenoh for ``header`` (waiting for them if need be)."""
         key = (header.source, header.seq)
-        with self._cv:
-            data = self._inbox.pop(key, None)
+        inbox = self._inbox
+        data = inbox.pop(key, None)
+        if data is not None:
+            return data
+        self._drain()
+        data = inbox.pop(key, None)
+        if data is not None:
+            return data
+        self.n_waits += 1
+        now = time.monotonic()
+        deadline = now + self.options.wait_s
+        spin_until = now + _SPIN_S  # zenoh's threads deliver on the other core meanwhile
+        pause = 0.0
+        while True:
+            if pause:
+                time.sleep(pause)
+            self._drain()
+            data = inbox.pop(key, None)
             if data is not None:
                 return data
-            self.n_waits += 1
-            deadline = time.monotonic() + self.options.wait_s
-            while key not in self._inbox:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise RuntimeError(
-                        f"zenoh: {header.type} {header.source}#{header.seq} to {header.dest} did not arrive "
-                        f"within {self.options.wait_s:g} s"
-                    )
-                self._cv.wait(left)
-            return self._inbox.pop(key)
+            now = time.monotonic()
+            if now > deadline:
+                raise RuntimeError(
+                    f"zenoh: {header.type} {header.source}#{header.seq} to {header.dest} did not arrive "
+                    f"within {self.options.wait_s:g} s"
+                )
+            if now > spin_until:
+                pause = min(0.001, pause * 2 or 5e-5)
 
     def delivered(self, header: Header, payload: bytes, now: float) -> None:
         """Telemetry of one delivery (only while someone watches)."""
