@@ -4,7 +4,11 @@ An agent process (``factory agent``) connects a client session to the kernel's
 zenoh hub (the :class:`~factory.network.zenoh_bus.ZenohBus` router). Agent
 ``<name>`` receives the kernel's requests on ``factory/@agent/<name>/k2a`` and
 answers on ``factory/@agent/<name>/a2k`` (reliable, congestion control *block*:
-nothing is dropped). Presence is zenoh liveliness:
+nothing is dropped). The kernel polls a zenoh FIFO channel for the answers (its
+interpreter is busy with the simulation; a Python callback per answer would have
+to fight it for the interpreter, which cost more than half the wall time); the
+agent, idle between requests, takes them from a callback (polling there would
+wake it late). Presence is zenoh liveliness:
 
 * the agent declares the token ``factory/@agent/<name>/alive/agent`` when it
   connects, and ``factory/@agent/<name>/alive/<controller>`` for each controller
@@ -33,30 +37,52 @@ log = logging.getLogger(__name__)
 #: Key prefix of agent ``<name>``: ``factory/@agent/<name>``.
 AGENT_KEY = "factory/@agent/{name}"
 _GONE = None  # queued when the peer's liveliness token vanishes
+_SPIN_S = 0.002  # wall seconds the kernel polls for an agent's answer before sleeping between polls
 
 
 class KernelChannel:
-    """The kernel's channel to one agent (made by :meth:`AgentHub.channel`)."""
+    """The kernel's channel to one agent (made by :meth:`AgentHub.channel`).
+
+    The agent's answers wait in a zenoh FIFO channel that :meth:`recv` polls (the
+    kernel's interpreter is busy with the simulation: a Python callback per answer
+    would have to fight it for the interpreter); :attr:`gone` is set when the
+    agent's liveliness token vanishes.
+    """
 
     def __init__(self, hub: AgentHub, name: str) -> None:
+        import zenoh
+
         self.hub = hub
         self.name = name
-        self.inbox: queue.Queue[bytes | None] = queue.Queue()
-        self._pub = hub.session.declare_publisher(f"{AGENT_KEY.format(name=name)}/k2a", congestion_control=hub.block)
+        self.gone = threading.Event()
+        prefix = AGENT_KEY.format(name=name)
+        self._pub = hub.session.declare_publisher(f"{prefix}/k2a", congestion_control=hub.block)
+        self._sub = hub.session.declare_subscriber(f"{prefix}/a2k", zenoh.handlers.FifoChannel(1 << 16))
 
     def send(self, data: bytes) -> None:
         self._pub.put(data)
 
     def recv(self, timeout_s: float) -> bytes | None:
-        try:
-            data = self.inbox.get(timeout=timeout_s)
-        except queue.Empty:
-            log.warning("agent %s sent nothing for %g s", self.name, timeout_s)
-            return None
-        return None if data is _GONE else data
+        now = time.monotonic()
+        deadline, spin_until = now + timeout_s, now + _SPIN_S
+        pause = 0.0
+        while True:
+            sample = self._sub.try_recv()
+            if sample is not None:
+                return bytes(sample.payload.to_bytes())
+            if self.gone.is_set():
+                return None
+            now = time.monotonic()
+            if now > deadline:
+                log.warning("agent %s sent nothing for %g s", self.name, timeout_s)
+                return None
+            if now > spin_until:
+                pause = min(0.0005, pause * 2 or 2e-5)
+                time.sleep(pause)
 
     def close(self) -> None:
         self._pub.undeclare()
+        self._sub.undeclare()
 
 
 class AgentHub:
@@ -78,18 +104,11 @@ class AgentHub:
         self.vanished: set[str] = set()
         self._cv = threading.Condition()
         self._token = session.liveliness().declare_token(f"factory/@kernel/{kernel_id}")
-        self._sub = session.declare_subscriber("factory/@agent/*/a2k", self._arrived)
         self._alive = session.liveliness().declare_subscriber("factory/@agent/*/alive/*", self._presence, history=True)
 
     @staticmethod
     def _agent(key: Any) -> str:
         return str(key).split("/")[2]
-
-    def _arrived(self, sample: Any) -> None:
-        name = self._agent(sample.key_expr)
-        channel = self.channels.get(name)
-        if channel is not None:
-            channel.inbox.put(sample.payload.to_bytes())
 
     def _presence(self, sample: Any) -> None:
         name = self._agent(sample.key_expr)
@@ -99,7 +118,7 @@ class AgentHub:
                     self.vanished.add(name)
                     channel = self.channels.get(name)
                     if channel is not None:
-                        channel.inbox.put(_GONE)
+                        channel.gone.set()
             else:
                 self.present.add(name)
             self._cv.notify_all()
@@ -141,7 +160,7 @@ class AgentHub:
         """Undeclare everything (the session stays the bus's)."""
         for ch in self.channels.values():
             ch.close()
-        for thing in (self._sub, self._alive, self._token):
+        for thing in (self._alive, self._token):
             try:
                 thing.undeclare()
             except Exception:  # pragma: no cover - closing anyway
