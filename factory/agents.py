@@ -15,7 +15,9 @@ run of the same scenario and seed. An agent that dies during the run is noticed
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,14 +25,16 @@ from typing import Any
 
 from .cim.agent import AgentBus, AgentEnvironment, AgentError, AgentSession, EffectRecorder
 from .cim.computers import CimContext, Computer, ComputerConfig
-from .cim.remote import AgentLink, RemoteComputer
+from .cim.remote import AgentLink, AgentLost, RemoteComputer, WindowedEnvironment
+from .faults.registry import FAULT_KINDS
+from .faults.spec import FaultSpec, matches
 from .network.agent_channel import AgentHub, connect_agent
 from .scenario.build import RemoteFactory, build, run_key
 from .scenario.loader import load
 from .scenario.schema import Scenario
 from .sim.simulation import Simulation
 
-__all__ = ["AgentPlan", "check_agents", "hello_of", "serve"]
+__all__ = ["AgentPlan", "check_agent_faults", "check_agents", "hello_of", "serve", "window_of"]
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +64,40 @@ def check_agents(scn: Scenario, agents: Mapping[str, Sequence[str]]) -> dict[str
     return plan
 
 
+def window_of(scn: Scenario, agents: Mapping[str, Sequence[str]]) -> float:
+    """The width, seconds, of the windows in which the kernel and these agents advance:
+    the least of the agents' controllers' fieldbus latencies (``io_latency``) and of the
+    latencies of their hosts' links (the last hop of every message to them). Nothing the
+    kernel does reaches an agent's controller sooner, so within a window an agent needs
+    nothing from the kernel. 0 (some controller has instantaneous I/O): lock-step."""
+    names = {n for ns in agents.values() for n in ns}
+    width = math.inf
+    for comp in scn.computers:
+        if comp.name not in names:
+            continue
+        width = min(width, float(getattr(comp, "io_latency", 0.0)))
+        area = comp.area
+        link = scn.network.areas[area].lan if area is not None else scn.network.backbone
+        width = min(width, float(link.latency))
+    return 0.0 if width == math.inf else width
+
+
+def check_agent_faults(faults: Sequence[FaultSpec], agents: Mapping[str, Sequence[str]], field: str = "faults") -> None:
+    """Refuse faults that would hit a controller an agent runs in windows (raises
+    ``ValueError`` naming ``field[i].target``): the kernel cannot reach into an agent's
+    window, so only the controller's own ``crashes`` (which the agent runs) can crash it."""
+    owner = {f"cim/{n}": a for a, names in agents.items() for n in names}
+    for i, spec in enumerate(faults):
+        if FAULT_KINDS[spec.kind].target != "computer":
+            continue
+        for path in sorted(owner):
+            if spec.target == path or matches(spec.target, path):
+                raise ValueError(
+                    f"{field}[{i}].target: {spec.target!r} hits {path}, which agent {owner[path]!r} runs in windows"
+                    " (io_latency > 0): faults cannot reach it there; use its `crashes`, or io_latency = 0"
+                )
+
+
 @dataclass
 class AgentPlan:
     """The kernel's side of a run with agents: the hub, a link per agent, the stand-ins' factories.
@@ -70,6 +108,8 @@ class AgentPlan:
         hello: what every agent is told to build (scenario path, overrides, seed, sha256, run).
         connect_s: wall-clock seconds to wait for the agents to connect.
         reply_s: wall-clock seconds to wait for an agent's answer before it counts as lost.
+        window_s: the width of the windows, seconds (:func:`window_of`; 0: lock-step). With
+            windows, the kernel's simulation must run on a :class:`WindowedEnvironment`.
     """
 
     sim: Simulation
@@ -77,8 +117,13 @@ class AgentPlan:
     hello: dict[str, Any]
     connect_s: float = 60.0
     reply_s: float = 60.0
+    window_s: float = 0.0
     links: dict[str, AgentLink] = field(default_factory=dict)
     hub: AgentHub | None = None
+    #: Windows opened, and windows in which at least one agent ran.
+    n_windows: int = 0
+    n_busy: int = 0
+    horizon_s: float = math.inf
 
     def factories(self) -> dict[str, RemoteFactory]:
         """For :func:`~factory.scenario.build.build`: the stand-in maker of each remote computer."""
@@ -103,7 +148,14 @@ class AgentPlan:
                 if session is None:
                     raise ValueError("agents need the zenoh bus (bus='zenoh')")
                 self.hub = AgentHub(session, str(self.hello["run"]))
-            link = AgentLink(self.sim, agent, self.hub.channel(agent), self.reply_s, before_first=self.greet)
+            link = AgentLink(
+                self.sim,
+                agent,
+                self.hub.channel(agent),
+                self.reply_s,
+                before_first=self.greet,
+                windowed=self.window_s > 0,
+            )
             self.links[agent] = link
         return link
 
@@ -114,6 +166,32 @@ class AgentPlan:
         self.hub.wait_for([link.name], self.connect_s)
         answer = link.hello(self.hello)
         log.info("agent %s runs %s", link.name, ", ".join(answer.get("computers", [])))
+
+    def open_windows(self, horizon_s: float) -> None:
+        """Start advancing in windows (when :attr:`window_s` > 0), up to ``horizon_s``."""
+        if self.window_s <= 0:
+            return
+        env = self.sim.env
+        if not isinstance(env, WindowedEnvironment):
+            raise TypeError("a run with agents in windows needs a WindowedEnvironment")
+        self.horizon_s = horizon_s
+        env.open_windows(self.sync)
+
+    def sync(self, start_s: float) -> float:
+        """Open the window [``start_s``, end): the agents with an event or an input in it run
+        it (all at once, each in its process) while the kernel runs its own events up to
+        the first it needs an agent's segment for. Returns the end: ``start_s + window_s``,
+        or the horizon."""
+        end = min(start_s + self.window_s, self.horizon_s)
+        self.n_windows += 1
+        busy = False
+        for link in self.links.values():
+            if link.due(end):
+                busy = True
+                with contextlib.suppress(AgentLost):
+                    link.window(end)
+        self.n_busy += busy
+        return end
 
     def lost(self) -> list[str]:
         """Agents whose process vanished during the run (sorted)."""

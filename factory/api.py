@@ -282,7 +282,17 @@ def run(
     interval = scn.results.interval or default_interval(until_s)
     extra = _fault_specs(scn, faults)
 
-    sim = Simulation(root_seed, events=level)
+    windows = 0.0
+    if agents:
+        from .agents import window_of
+
+        windows = window_of(scn, agents)
+    if windows > 0:
+        from .cim.remote import WindowedEnvironment
+
+        sim = Simulation(root_seed, events=level, env=WindowedEnvironment())
+    else:
+        sim = Simulation(root_seed, events=level)
     factory_of_bus = None
     made: list[Any] = []  # the bus, to close it also when the build fails
     if bus == "zenoh":
@@ -303,13 +313,23 @@ def run(
         poll_s, journal = load_journal(replay)
     plan = None
     if agents:
-        from .agents import AgentPlan, check_agents, hello_of
+        from .agents import AgentPlan, check_agent_faults, check_agents, hello_of
 
         if bus != "zenoh":
             raise ValueError("agents need the zenoh bus (bus='zenoh'): they connect to its hub")
         if scn.path.startswith("<"):
             raise ValueError("agents build the scenario from its file: pass the scenario's path")
-        plan = AgentPlan(sim, check_agents(scn, agents), hello_of(scn, root_seed, overrides), connect_s=agent_connect_s)
+        checked = check_agents(scn, agents)
+        if windows > 0:
+            check_agent_faults(scn.faults, checked, f"{scn.path}: faults")
+            check_agent_faults(extra, checked, "faults")
+        plan = AgentPlan(
+            sim,
+            checked,
+            hello_of(scn, root_seed, overrides),
+            connect_s=agent_connect_s,
+            window_s=windows,
+        )
     try:
         model = build(scn, sim, bus=factory_of_bus, faults=extra, remote=plan.factories() if plan else None)
     except BaseException:
@@ -334,6 +354,8 @@ def run(
                 model.bus.on_inject = live.offer  # type: ignore[attr-defined]
         if on_model is not None:
             on_model(model)
+        if plan is not None:
+            plan.open_windows(until_s)
         t0 = time.perf_counter()
         sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
         sim.finish()
@@ -343,9 +365,13 @@ def run(
             result.injections = live.journal_lines()
             result.kpis["injections_applied"] = live.n_applied
             result.kpis["injections_malformed"] = live.n_malformed
+            result.kpis["injections_target_refused"] = live.n_refused
         if plan is not None:
             result.kpis["agents"] = len(plan.agents)
             result.kpis["agents_lost"] = len(plan.lost())
+            result.kpis["agent_window_s"] = plan.window_s
+            result.kpis["agent_windows"] = plan.n_busy
+            result.kpis["agent_requests"] = sum(link.n_requests for link in plan.links.values())
         if model.bus is not None and hasattr(model.bus, "n_refused"):
             result.kpis["injections_refused"] = model.bus.n_refused
         return result

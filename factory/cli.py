@@ -340,6 +340,11 @@ def _run(args: argparse.Namespace) -> int:
         zenoh_options = ZenohOptions(
             listen=args.zenoh_listen, config_file=args.zenoh_config, allow_inject=args.allow_inject
         )
+        if args.zenoh_listen is not None and not re.match(r"^[A-Za-z0-9_-]+/\S+$", args.zenoh_listen):
+            raise _BadArgument(
+                f"--zenoh-listen: {args.zenoh_listen!r} is not a zenoh endpoint (expected <protocol>/<address>,"
+                " e.g. tcp/127.0.0.1:7447 or unixsock-stream//tmp/f.sock)"
+            )
     elif args.zenoh_listen or args.zenoh_config or args.allow_inject:
         raise _BadArgument("--zenoh-listen, --zenoh-config and --allow-inject need --bus zenoh")
     if args.pace is not None and not args.pace > 0:
@@ -348,12 +353,17 @@ def _run(args: argparse.Namespace) -> int:
     if agents and (args.bus != "zenoh" or not args.zenoh_listen):
         raise _BadArgument("--agent needs --bus zenoh and --zenoh-listen ENDPOINT (the agents connect there)")
     if agents:
-        from .agents import check_agents
+        from .agents import check_agent_faults, check_agents, window_of
 
         try:
-            check_agents(scn, agents)
+            checked = check_agents(scn, agents)
         except ValueError as exc:
             raise _BadArgument(f"--agent: {exc}") from None
+        if window_of(scn, checked) > 0:
+            try:
+                check_agent_faults(scn.faults, checked, f"{scn.path}: faults")
+            except ValueError as exc:
+                raise _BadArgument(str(exc)) from None
     if args.replay is not None and not os.path.isfile(args.replay):
         raise _BadArgument(f"--replay: no such file {args.replay!r} (expected an injections.jsonl)")
 

@@ -28,8 +28,10 @@ kernel's side.
 
 from __future__ import annotations
 
+import heapq
 import json
 import logging
+import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -41,6 +43,7 @@ from ..cells.node import EquipmentNode
 from ..network.bus import Bus, Delivery, Handler, Header, MessageRecord
 from ..network.messages import Message, decode
 from ..sim.recorder import Recorder
+from .fieldbus import FieldbusIo, recipe_data, recipe_of
 from .io import DeviceIo, DeviceStatus
 
 __all__ = [
@@ -171,20 +174,9 @@ class RemoteIo(DeviceIo):
         self.session.env.effects.append(["a", self.name, attrs])
 
 
-def recipe_to_json(recipe: Recipe) -> dict[str, Any]:
-    """A :class:`Recipe` as JSON data."""
-    return {
-        "program": recipe.program,
-        "changeover_s": recipe.changeover_s,
-        "items": [list(i) for i in recipe.items],
-        "tag": recipe.tag,
-    }
-
-
-def recipe_from_json(data: dict[str, Any]) -> Recipe:
-    """The :class:`Recipe` of :func:`recipe_to_json`."""
-    items = tuple((str(p), int(q)) for p, q in data["items"])
-    return Recipe(str(data["program"]), float(data["changeover_s"]), items, str(data["tag"]))
+#: A :class:`Recipe` as JSON data, and back.
+recipe_to_json = recipe_data
+recipe_from_json = recipe_of
 
 
 def _value(value: Any) -> Any:
@@ -215,6 +207,8 @@ class AgentSession:
         self._next_handle = 0
         self.n_requests = 0
         self.wait_s = 600.0
+        #: Inputs the kernel announced that have not arrived yet: (arrival_s, source, seq, kind, data).
+        self._inbox: list[tuple[float, str, int, str, Any]] = []
 
     # -- talking to the kernel -----------------------------------------------
     def _reply(self, data: dict[str, Any]) -> None:
@@ -270,9 +264,14 @@ class AgentSession:
             self.model, self.computers = self._build(req, self.env)
             for name in req["computers"]:
                 comp = self.computers[name]
-                comp.io = RemoteIo(self, name, comp.devices)
+                if isinstance(comp.io, FieldbusIo):  # its fieldbus messages go to the kernel's devices
+                    comp.io.down = self._down(name)
+                else:
+                    comp.io = RemoteIo(self, name, comp.devices)
             self.env.forget()
             return {"protocol": PROTOCOL, "computers": sorted(req["computers"])}
+        if op == "window":
+            return self._window(float(req["end"]), req["inputs"])
         self.env.advance(float(req["t"]))
         if op == "step":
             self.env.step()
@@ -306,6 +305,9 @@ class AgentSession:
             device = self._device(comp, req["device"])
             feeder = next(f for f in device.feeders.values() if f.path == req["feeder"])
             return self._answer(comp.request_material(device, feeder))
+        if op == "io":
+            comp.io.receive(req["msg"])
+            return None
         if op == "crash":
             comp.crash()
             return None
@@ -315,6 +317,60 @@ class AgentSession:
         if op == "stats":
             return comp.stats()
         raise AgentError(f"unknown request {op!r}")
+
+    def _down(self, name: str) -> Callable[[dict[str, Any]], None]:
+        """What computer ``name`` sends down its fieldbus: an effect ``["b", name, message]``
+        (the kernel sends it to the devices)."""
+        env = self.env
+
+        def down(message: dict[str, Any]) -> None:
+            env.effects.append(["b", name, message])
+
+        return down
+
+    # -- windows ---------------------------------------------------------------
+    def _window(self, end_s: float, inputs: list[list[Any]]) -> list[list[Any]]:
+        """Run every event and input before ``end_s`` (the kernel's window [T, end)) and
+        return their effects, one *segment* per step: ``["g", time_s, effects]`` for an
+        event, ``["i", source, seq, effects]`` for an input (a delivery or a fieldbus
+        message) admitted at its arrival instant after the events of that instant, in
+        (source, seq) order — where the kernel's admission step puts it.
+
+        ``inputs``: ``[arrival_s, source, seq, kind, data]`` the kernel knows of (each
+        arrives at or after the window's start: it was sent at least a window earlier)."""
+        env = self.env
+        inbox = self._inbox
+        for arrival, source, seq, kind, data in inputs:
+            if arrival < env.now:
+                raise AgentError(f"input {source}#{seq} arrives at {arrival!r} s, before the agent's clock")
+            heapq.heappush(inbox, (float(arrival), str(source), int(seq), str(kind), data))
+        segments: list[list[Any]] = []
+        while True:
+            t_event = env.peek()
+            t_input = inbox[0][0] if inbox else math.inf
+            if t_event >= end_s and t_input >= end_s:
+                return segments
+            if t_event <= t_input:
+                env.step()
+                fx, env.effects = env.effects, []
+                segments.append(["g", env.now, fx])
+                continue
+            env.advance(t_input)
+            while inbox and inbox[0][0] == t_input:  # this instant's admission, as one batch
+                _, source, seq, kind, data = heapq.heappop(inbox)
+                self._input(kind, data)
+                fx, env.effects = env.effects, []
+                segments.append(["i", source, seq, fx])
+
+    def _input(self, kind: str, data: Any) -> None:
+        if kind == "d":
+            h = data[0]
+            header = Header(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7])
+            self.model.bus.handlers[header.dest](Delivery(header, decode(data[1].encode()), self.env.now))
+        elif kind == "b":
+            self.computers[data[0]].io.receive(data[1])
+        else:
+            raise AgentError(f"unknown input kind {kind!r}")
 
     @staticmethod
     def _device(comp: Any, name: str) -> Any:

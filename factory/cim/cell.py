@@ -52,7 +52,7 @@ from ..cells.feeders import Feeder
 from ..cells.node import EquipmentNode
 from ..cells.placer import Placer
 from ..cells.server import Server
-from ..config import Name, PositiveSeconds
+from ..config import Name, PositiveSeconds, Seconds
 from ..network.bus import Delivery
 from ..network.messages import (
     Alarm,
@@ -69,6 +69,7 @@ from ..network.messages import (
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .computers import CimContext, Computer, ComputerConfig, register_computer_kind
+from .fieldbus import DOWN, Fieldbus, FieldbusIo, fieldbus_of
 
 __all__ = ["CellController", "CellControllerConfig"]
 
@@ -86,6 +87,13 @@ class CellControllerConfig(ComputerConfig):
     preload: bool = Field(False, description="Start with every program of its devices already downloaded.")
     status_every: PositiveSeconds | None = Field(
         None, description="Period of the status reports to `reports_to`, seconds (none: no reports)."
+    )
+    io_latency: Seconds = Field(
+        0.0,
+        description=(
+            "Fieldbus latency between it and its devices, each way, seconds (0: instantaneous local I/O;"
+            " > 0 lets an agent process run it in windows, see docs/network.md)."
+        ),
     )
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
@@ -129,6 +137,14 @@ class CellController(Computer):
         self.alarmed: set[tuple[str, str]] = set()
         self._ops = {d.name: self._op_of(d) for d in self.devices}
         self._asrs = next((d for d in self.devices if isinstance(d, Asrs)), None)
+        #: Its fieldbus (``io_latency > 0``), else None: the I/O is instantaneous.
+        self.fieldbus: Fieldbus | None = None
+        if config.io_latency > 0:
+            self.fieldbus = fieldbus_of(sim, ctx.bus, self.path, self.devices, config.io_latency)
+            bus = self.fieldbus
+            io = FieldbusIo(self, self.devices, lambda message: bus.send(DOWN, message))
+            bus.controller = lambda source, seq, message: io.receive(message)
+            self.io = io
         if config.preload:
             for device in self.devices:
                 step = self.product.step_of(device.name) if ctx.product is not None else None
@@ -141,12 +157,18 @@ class CellController(Computer):
             self.sim.process(self._status(self.config.reports_to, self.config.status_every))
 
     def _status(self, dest: str, every: float) -> Generator[simpy.Event, Any, None]:
+        lag = 0.0  # how long the last poll of the devices took (a fieldbus round trip)
         while True:
-            yield self.sim.timeout(every)
+            yield self.sim.timeout(every - lag)
+            lag = 0.0
             if not self.up:
                 continue
+            polled = self.sim.now
+            servers, alarms = yield from self.io.read()
+            lag = self.sim.now - polled
+            if not self.up:  # it crashed while the devices answered
+                continue
             counts = {"units": self.n_units, "scrapped": self.n_scrapped, "downloads": self.n_downloads}
-            servers, alarms = self.io.status()
             for label, n in servers.items():
                 counts[label] = counts.get(label, 0) + n
             self.send(dest, StatusReport(source=self.path, state="up", t_s=self.sim.now, counts=counts))

@@ -218,6 +218,10 @@ class Computer(DeviceController):
             self.send(peer, announce)
         self.on_restart(since)
 
+    def fault_refusal(self) -> str | None:
+        """Why faults from outside (a ``computer-crash``) may not hit it now (None: they may)."""
+        return None
+
     def on_restart(self, down_since: float) -> None:
         """Hook: the computer is back after being down since ``down_since`` (seconds)."""
 
@@ -266,7 +270,10 @@ class ComputerCrash(FaultKind):
     target = "computer"
 
     def accepts(self, entity: Any) -> bool:
-        return isinstance(entity, Computer)
+        return isinstance(entity, Computer) and entity.fault_refusal() is None
+
+    def refusal(self, entity: Any) -> str | None:
+        return entity.fault_refusal() if isinstance(entity, Computer) else None
 
     def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
         entity.crash()

@@ -11,8 +11,10 @@ to do it (:class:`factory.cim.agent.RemoteIo`), at the same simulated instant.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Generator, Sequence
 from typing import Any
+
+import simpy
 
 from ..cells.asrs import Asrs
 from ..cells.node import EquipmentNode
@@ -49,6 +51,12 @@ class DeviceIo:
             if motion is not None:  # the robot's control computer, read through the local I/O
                 alarms.update(motion.alarms())
         return counts, alarms
+
+    def read(self) -> Generator[simpy.Event, Any, DeviceStatus]:
+        """:meth:`status` as a process step (``yield from io.read()``): at once here; over a
+        fieldbus, the answer takes time (:class:`factory.cim.fieldbus.FieldbusIo`)."""
+        return self.status()
+        yield  # pragma: no cover - makes this a generator
 
     def stop(self, mode: str) -> None:
         """Stop every server (booked as a failure ``mode``, in repair) — the computer crashed."""

@@ -19,9 +19,11 @@ alarm), and the run goes on without them.
 from __future__ import annotations
 
 import contextlib
+import heapq
 import json
 import logging
 import math
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -30,15 +32,16 @@ import simpy
 from ..cells.control import Recipe
 from ..cells.node import EquipmentNode
 from ..cells.server import Server
-from ..network.bus import Bus, Delivery
+from ..network.bus import Bus, Delivery, Header
 from ..network.messages import decode
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .agent import PROTOCOL, AgentError, Channel, recipe_from_json
 from .computers import CimContext, Computer, ComputerConfig
+from .fieldbus import DOWN, Fieldbus, IoMessage, fieldbus_of
 from .io import DeviceIo
 
-__all__ = ["AgentLink", "AgentLost", "Ghost", "Relay", "RemoteComputer"]
+__all__ = ["AgentLink", "AgentLost", "Ghost", "Relay", "RemoteComputer", "WindowedEnvironment"]
 
 log = logging.getLogger(__name__)
 
@@ -71,6 +74,35 @@ class Relay(simpy.Event):
             callback(self)
 
 
+class WindowedEnvironment(simpy.Environment):
+    """The kernel's environment in a run whose agents advance in windows.
+
+    Before it processes an event at or after the end of the current window it calls
+    ``sync(t_s)`` with that event's time, which opens the next window [t, end) (the
+    agents due in it run it) and returns its end. Until :attr:`sync` is set it is a
+    plain SimPy environment.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(initial_time=0.0)
+        #: End of the current window, seconds.
+        self.window_end = math.inf
+        #: Opens the window starting at the given time and returns its end.
+        self.sync: Callable[[float], float] | None = None
+
+    def open_windows(self, sync: Callable[[float], float]) -> None:
+        """From now on, call ``sync`` at every window boundary."""
+        self.sync = sync
+        self.window_end = -math.inf
+
+    def step(self) -> None:
+        if self.sync is not None:
+            t = self.peek()
+            if t >= self.window_end and t < math.inf:
+                self.window_end = self.sync(t)
+        super().step()
+
+
 class AgentLink:
     """The kernel's connection to one agent process.
 
@@ -80,6 +112,8 @@ class AgentLink:
         channel: the channel to it.
         reply_s: wall-clock seconds to wait for an answer before the agent counts as lost.
         before_first: called with the link before its first request (to greet the agent).
+        windowed: whether the agent runs in windows (see :meth:`window`); else every
+            interaction is a request at its instant (lock-step).
     """
 
     def __init__(
@@ -89,8 +123,22 @@ class AgentLink:
         channel: Channel,
         reply_s: float = 60.0,
         before_first: Callable[[AgentLink], None] | None = None,
+        windowed: bool = False,
     ) -> None:
         self.sim = sim
+        self.windowed = windowed
+        #: Segments of effects of the current window, in the agent's order.
+        self.segments: deque[list[Any]] = deque()
+        #: Times of its ghosts not processed yet, and of the inputs not admitted yet (heaps).
+        self.ghost_times: list[float] = []
+        self.input_times: list[float] = []
+        #: Inputs announced and not sent to the agent yet.
+        self.announced: list[list[Any]] = []
+        self.n_windows = 0
+        self.n_segments = 0
+        #: A window was asked for and its segments not taken yet (the kernel takes them when
+        #: it needs the first: until then it runs its own events while the agent computes).
+        self.awaiting = False
         self.before_first = before_first
         #: Whether the first request (the hello) has been sent.
         self.greeted = False
@@ -110,6 +158,13 @@ class AgentLink:
     def call(self, request: dict[str, Any]) -> Any:
         """Send ``request`` at the current simulated time, perform the agent's effects, and
         return its answer. Raises :class:`AgentLost` if the agent is gone."""
+        self.ask(request)
+        return self.answered()
+
+    def ask(self, request: dict[str, Any]) -> None:
+        """Send ``request`` at the current simulated time (take the answer with :meth:`answered`)."""
+        if self.awaiting:
+            self.segmented()
         if not self.alive:
             raise AgentLost(self.name)
         if not self.greeted:
@@ -119,6 +174,9 @@ class AgentLink:
         request["t"] = self.sim.now
         self.n_requests += 1
         self.channel.send(json.dumps(request, separators=(",", ":")).encode())
+
+    def answered(self) -> Any:
+        """Perform the agent's effects and return its answer to the last request."""
         while True:
             raw = self.channel.recv(self.reply_s)
             if raw is None:
@@ -152,12 +210,75 @@ class AgentLink:
             self.channel.send(json.dumps({"op": "bye", "t": self.sim.now}).encode())
 
     def step(self, _: simpy.Event) -> None:
-        """A ghost came due: the agent processes its event."""
+        """A ghost came due: the agent processes its event (in a window: it has, and the
+        kernel performs what it did)."""
         self.n_ghosts += 1
+        if self.windowed:
+            heapq.heappop(self.ghost_times)
+            self.replay("g", self.sim.now)
+            return
         if not self.alive:
             return
         with contextlib.suppress(AgentLost):
             self.call({"op": "step"})
+
+    # -- windows ---------------------------------------------------------------
+    def announce(self, arrival_s: float, source: str, seq: int, kind: str, data: Any) -> None:
+        """An input to the agent (a delivery ``"d"``, a fieldbus message ``"b"``) will arrive at
+        ``arrival_s``: it is sent with the next window request."""
+        if self.alive:
+            self.announced.append([arrival_s, source, seq, kind, data])
+        heapq.heappush(self.input_times, arrival_s)
+
+    def due(self, end_s: float) -> bool:
+        """Whether the agent has an event or an input before ``end_s``."""
+        if not self.alive:
+            return False
+        return bool(self.ghost_times and self.ghost_times[0] < end_s) or bool(
+            self.input_times and self.input_times[0] < end_s
+        )
+
+    def window(self, end_s: float) -> None:
+        """Ask the agent to run its window up to ``end_s`` (take its segments with :meth:`segmented`)."""
+        if self.awaiting:
+            self.segmented()
+        if self.segments:
+            raise AgentError(f"agent {self.name}: {len(self.segments)} segments of the last window were not replayed")
+        inputs, self.announced = self.announced, []
+        self.n_windows += 1
+        self.ask({"op": "window", "end": end_s, "inputs": inputs})
+        self.awaiting = True
+
+    def segmented(self) -> None:
+        """Take the agent's segments of the window asked for (waiting for them if need be)."""
+        self.awaiting = False
+        try:
+            segments = self.answered()
+        except AgentLost:
+            return
+        self.segments.extend(segments)
+        self.n_segments += len(segments)
+
+    def replay(self, kind: str, *key: Any) -> None:
+        """Perform the agent's next segment, which must be the one of ``kind`` and ``key``
+        (a ghost at this time, an input from (source, seq))."""
+        if not self.segments and self.awaiting:
+            self.segmented()
+        if not self.alive:
+            return
+        if not self.segments:
+            raise AgentError(f"agent {self.name}: desynchronised: no segment for {kind} {key!r} at {self.sim.now!r} s")
+        seg = self.segments.popleft()
+        if seg[0] != kind or seg[1:-1] != list(key):
+            raise AgentError(
+                f"agent {self.name}: desynchronised at {self.sim.now!r} s: kernel {kind} {key!r}, agent {seg[:-1]!r}"
+            )
+        self._perform(seg[-1])
+
+    def admitted(self, source: str, seq: int) -> None:
+        """An input to the agent is admitted now: perform what the agent did with it."""
+        heapq.heappop(self.input_times)
+        self.replay("i", source, seq)
 
     # -- effects ---------------------------------------------------------------
     def _perform(self, effects: list[list[Any]]) -> None:
@@ -170,6 +291,8 @@ class AgentLink:
                 if delay < 0:
                     raise AgentError(f"agent {self.name} scheduled an event in the past ({fx[1]!r} s)")
                 env.schedule(Ghost(env, self), fx[2], delay)
+                if self.windowed:
+                    heapq.heappush(self.ghost_times, fx[1])
             elif tag == "m":
                 _, source, dest, payload, msg_id, attempt, seq = fx
                 assert self.bus is not None
@@ -184,6 +307,10 @@ class AgentLink:
                 self.computers[fx[1]].local_io.resume(fx[2])
             elif tag == "a":
                 self.computers[fx[1]].local_io.release(fx[2])
+            elif tag == "b":
+                bus = self.computers[fx[1]].fieldbus
+                assert bus is not None
+                bus.send(DOWN, fx[2])
             elif tag == "f":
                 relay = self.relays.pop(int(fx[1]))
                 relay.fire_now(_value(fx[2]))
@@ -246,11 +373,36 @@ class RemoteComputer(Computer):
         ctx.bus.attach(self.path, self._deliver, self.path)
         link.bus = ctx.bus
         self.devices = self._claim_devices(ctx)
-        #: The devices' I/O in the kernel (the agent's computer reaches it through effects).
-        self.local_io = DeviceIo(self.devices)
+        #: Its fieldbus (``io_latency > 0``: the devices' side is here, the controller's in the agent).
+        self.fieldbus: Fieldbus | None = None
+        latency = float(getattr(config, "io_latency", 0.0))
+        if latency > 0:
+            self.fieldbus = fieldbus_of(sim, ctx.bus, self.path, self.devices, latency, self._io_in)
+            #: The devices' I/O in the kernel.
+            self.local_io = self.fieldbus.devices_side.io
+        else:
+            self.local_io = DeviceIo(self.devices)
         self.io = self.local_io
         link.computers[self.name] = self
         ctx.computers[config.name] = self
+        if link.windowed:
+            if self.fieldbus is None:
+                raise AgentError(f"{self.path}: an agent runs it in windows but it has no fieldbus latency")
+            ctx.bus.lookahead[self.path] = self._announce_delivery
+            self.fieldbus.announce = self._announce_io
+
+    def _announce_delivery(self, header: Header, payload: bytes, arrival_s: float) -> None:
+        self.link.announce(arrival_s, header.source, header.seq, "d", [list(header), payload.decode()])
+
+    def _announce_io(self, arrival_s: float, source: str, seq: int, message: IoMessage) -> None:
+        self.link.announce(arrival_s, source, seq, "b", [self.name, message])
+
+    def _io_in(self, source: str, seq: int, message: IoMessage) -> None:
+        """A fieldbus message from the devices reached the controller (in the agent)."""
+        if self.link.windowed:
+            self.link.admitted(source, seq)
+        elif self.link.alive:
+            self._call({"op": "io", "msg": message})
 
     def _call(self, request: dict[str, Any]) -> Any:
         request["name"] = self.name
@@ -260,6 +412,9 @@ class RemoteComputer(Computer):
             return None
 
     def _deliver(self, delivery: Delivery) -> None:
+        if self.link.windowed:
+            self.link.admitted(delivery.header.source, delivery.header.seq)
+            return
         if not self.link.alive:
             return
         h = delivery.header
@@ -305,6 +460,11 @@ class RemoteComputer(Computer):
         return answer if isinstance(answer, simpy.Event) else None
 
     # -- life cycle ----------------------------------------------------------------
+    def fault_refusal(self) -> str | None:
+        if self.link.windowed:
+            return f"agent {self.link.name} runs it in windows: only its own crashes (`crashes`) reach it"
+        return None
+
     def crash(self) -> None:
         self._call({"op": "crash"})
 

@@ -97,9 +97,10 @@ class FaultInjector:
             kind = FAULT_KINDS[spec.kind]
             targets = resolve(sim, spec.target, kind)
             if not targets:
+                why = _refusal(sim, spec.target, kind)
                 raise FaultError(
                     f"{field}.{i}.target",
-                    f"{spec.target!r} matches no {kind.target} (expected {TARGET_CLASSES[kind.target]})",
+                    why or f"{spec.target!r} matches no {kind.target} (expected {TARGET_CLASSES[kind.target]})",
                 )
             self.plan.append((spec, spec.label(i), kind, targets, spec.parsed_params()))
         self.sim.recorder.watch("alarm", self._alarm)
@@ -184,7 +185,8 @@ class FaultInjector:
         kind = FAULT_KINDS[spec.kind]
         targets = resolve(self.sim, spec.target, kind)
         if not targets:
-            raise FaultError("target", f"{spec.target!r} matches no {kind.target}")
+            why = _refusal(self.sim, spec.target, kind)
+            raise FaultError("target", why or f"{spec.target!r} matches no {kind.target}")
         params = spec.parsed_params()
         return [self._inject(spec, name, kind, target, params, 1) for target in targets]
 
@@ -210,6 +212,13 @@ class FaultInjector:
     def table(self) -> list[dict[str, Any]]:
         """The fault log: one row per occurrence (columns :data:`FAULT_COLUMNS`)."""
         return [r.as_dict() for r in self.rows]
+
+
+def _refusal(sim: Simulation, pattern: str, kind: FaultKind) -> str | None:
+    """Why the entity named ``pattern`` refuses ``kind`` (None if it is not one that does)."""
+    entity = sim.entities.get(pattern)
+    why = kind.refusal(entity) if entity is not None else None
+    return None if why is None else f"{pattern!r} refuses a {kind.name}: {why}"
 
 
 def resolve(sim: Simulation, pattern: str, kind: FaultKind) -> list[str]:

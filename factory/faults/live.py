@@ -32,7 +32,7 @@ from typing import Any
 import simpy
 
 from ..sim.simulation import Simulation
-from .injector import FaultInjector
+from .injector import FaultError, FaultInjector
 from .spec import FaultSpec
 
 __all__ = ["JOURNAL_FORMAT", "JournalError", "LiveFaults", "load_journal"]
@@ -117,6 +117,8 @@ class LiveFaults:
         self.journal: list[dict[str, Any]] = []
         self.n_malformed = 0
         self.n_applied = 0
+        #: Well-formed injections the target refused when they arrived (logged, not journaled).
+        self.n_refused = 0
         self._lock = threading.Lock()
         self._queue: list[tuple[dict[str, Any], FaultSpec]] = []
         self._replay: dict[int, list[tuple[dict[str, Any], FaultSpec]]] = {}
@@ -176,8 +178,13 @@ class LiveFaults:
 
     def _apply(self, table: dict[str, Any], spec: FaultSpec, k: int) -> None:
         name = spec.name or f"inject-{self.n_applied}"
+        try:
+            self.injector.inject_now(spec, name)
+        except FaultError as exc:  # e.g. a controller an agent runs in windows
+            self.n_refused += 1
+            log.warning("injection refused at %.3f s: %s", self.sim.now, exc)
+            return
         self.n_applied += 1
-        self.injector.inject_now(spec, name)
         self.journal.append({"t_s": self.sim.now, "k": k, "fault": {**table, "name": name}})
 
     def journal_lines(self) -> list[str]:

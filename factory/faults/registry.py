@@ -93,6 +93,11 @@ class FaultKind:
         """Whether ``entity`` (from the simulation's entity registry) is something it can hit."""
         raise NotImplementedError
 
+    def refusal(self, entity: Any) -> str | None:
+        """Why ``entity``, which is of the class it hits, refuses this fault now (None: it takes
+        it); :meth:`accepts` is False for it. The default: it always takes it."""
+        return None
+
     def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
         """Start the fault on ``entity`` now; it lasts ``duration_s`` seconds (for a breakdown:
         the repair time once a crew has started)."""

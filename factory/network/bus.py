@@ -29,7 +29,7 @@ from ..sim.simulation import Simulation
 from .messages import Message, decode, shareable
 from .topology import PlantNetwork
 
-__all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord"]
+__all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord", "Posted"]
 
 #: Bytes of framing counted on top of a message's encoding (addresses, sequence, checksum).
 HEADER_BYTES = 64
@@ -59,6 +59,14 @@ class Delivery(NamedTuple):
 
 
 Handler = Callable[[Delivery], None]
+
+
+class Posted(NamedTuple):
+    """The key of something other than a bus message admitted with the deliveries of an
+    instant (a fieldbus message, :meth:`Bus.post`): sorted with them by (source, seq)."""
+
+    source: str
+    seq: int
 
 
 @dataclass(slots=True)
@@ -103,6 +111,10 @@ class Bus:
         self._decoded: dict[bytes, Message] = {}
         #: Called with a controller's path when its process has vanished (see :meth:`vanished`).
         self.presence_hooks: list[Callable[[str], None]] = []
+        #: Destination path -> ``hook(header, payload, arrival_s)``, called as soon as the arrival
+        #: time of a message to it is certain (it started its last hop): a controller in another
+        #: process learns of it ahead (see :mod:`factory.cim.remote`).
+        self.lookahead: dict[str, Callable[[Header, bytes, float], None]] = {}
 
     # -- endpoints -----------------------------------------------------------
     def attach(self, path: str, handler: Handler, host: str | None = None) -> None:
@@ -170,6 +182,31 @@ class Bus:
         self._armed.add(now)
         self._defer_admission()
 
+    def post(self, source: str, seq: int, action: Callable[[], None], *, sole: bool = False) -> None:
+        """Admit ``action`` now, with this instant's deliveries, in (``source``, ``seq``) order
+        among them: how a fieldbus message reaches its receiver (:mod:`factory.cim.fieldbus`).
+        ``sole``: as in :meth:`arrive`."""
+        now = self.sim.now
+        item = (Posted(source, seq), action)
+        batch = self._pending.get(now)
+        if batch is not None:
+            batch.append(item)  # type: ignore[arg-type]
+            return
+        if sole and self.sim.env.peek() > now:
+            self._admit(now, [item])  # type: ignore[list-item]
+            return
+        self._pending[now] = [item]  # type: ignore[list-item]
+        self._armed.add(now)
+        self._defer_admission()
+
+    def announcer(self, header: Header, payload: bytes) -> Callable[[float], None] | None:
+        """The ``on_last_hop`` callback of a transmission (None when nobody looks ahead at
+        ``header.dest``): transports pass it to :meth:`PlantNetwork.transmit`."""
+        hook = self.lookahead.get(header.dest)
+        if hook is None:
+            return None
+        return lambda arrival_s: hook(header, payload, arrival_s)
+
     def lost(self, record: MessageRecord, link: str) -> None:
         """The message was dropped at ``link``."""
         record.status = "dropped"
@@ -197,6 +234,9 @@ class Bus:
         cache = self._decoded
         receive, delivered = self.receive, self.delivered
         for header, payload in due:
+            if type(header) is Posted:
+                payload()
+                continue
             payload = receive(header, payload)
             message = cache.get(payload)
             if message is None:
@@ -288,4 +328,5 @@ class LocalBus(Bus):
             size,
             lambda: self.arrive(header, payload, record, sole=True),
             lambda link: self.lost(record, link),
+            self.announcer(header, payload),
         )

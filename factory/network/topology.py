@@ -106,6 +106,8 @@ class Transfer:
     queued_s: float = 0.0
     #: The callback of its hop timers (made once per transfer).
     hop_done: Callable[[Any], None] | None = None
+    #: Called with the arrival time, seconds, when it starts its last hop (see :meth:`PlantNetwork.transmit`).
+    on_last_hop: Callable[[float], None] | None = None
 
 
 @dataclass(slots=True)
@@ -171,6 +173,13 @@ class PlantNetwork:
         self._hosts[host] = area or BACKBONE
         self._routes.clear()
 
+    def host_link(self, host: str) -> Link:
+        """The link attaching ``host`` to its switch: the last hop of every message to it."""
+        for link in self.links.values():
+            if host in (link.a, link.b):
+                return link
+        raise KeyError(f"no host {host!r} on the network")
+
     def area_of(self, host: str) -> str:
         """The area a host is attached to (``backbone`` for plant-wide hosts)."""
         return self._hosts[host]
@@ -193,16 +202,26 @@ class PlantNetwork:
 
     # -- transmission --------------------------------------------------------
     def transmit(
-        self, src: str, dst: str, size_bytes: int, on_arrival: Callable[[], None], on_drop: Callable[[str], None]
+        self,
+        src: str,
+        dst: str,
+        size_bytes: int,
+        on_arrival: Callable[[], None],
+        on_drop: Callable[[str], None],
+        on_last_hop: Callable[[float], None] | None = None,
     ) -> Transfer:
         """Send ``size_bytes`` from host ``src`` to host ``dst``; calls ``on_arrival()`` when it
         arrives, or ``on_drop(link name)`` if a cut link had no room for it.
 
         ``on_arrival`` is called as the only callback of a kernel event (the last hop's
-        timer), so it may act as the last thing of that event."""
-        t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop)
+        timer), so it may act as the last thing of that event. ``on_last_hop(arrival_s)``
+        is called when the message starts its last hop: from then on nothing (no cut)
+        changes when it arrives, at least the last link's latency later."""
+        t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop, on_last_hop=on_last_hop)
         t.hop_done = lambda _: self._hop_done(t)
         if not t.hops:
+            if on_last_hop is not None:
+                on_last_hop(self.sim.now)
             timer = self.sim.timeout(0.0)
             timer.callbacks.append(lambda _: on_arrival())
         else:
@@ -230,6 +249,8 @@ class PlantNetwork:
         done = (now if now > busy[d] else busy[d]) + t.size_bytes * 8.0 / link.bandwidth_bps
         busy[d] = done
         link.n_sent += 1
+        if t.on_last_hop is not None and t.hop == len(t.hops) - 1:
+            t.on_last_hop(done + link.latency_s)
         timer = simpy.Timeout(env, done + link.latency_s - now)
         timer.callbacks.append(t.hop_done)  # type: ignore[arg-type]
 

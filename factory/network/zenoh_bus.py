@@ -276,6 +276,7 @@ class ZenohBus(Bus):
             size,
             lambda: self.arrive(header, b"", record, sole=True),
             lambda link: self._lost(header, record, link),
+            self.announcer(header, payload),
         )
 
     def _lost(self, header: Header, record: MessageRecord, link: str) -> None:

@@ -4,6 +4,7 @@ Unix sockets only, a fresh endpoint per test, real agent processes."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -15,6 +16,7 @@ import pytest
 
 import factory
 from factory.cli import main
+from factory.faults.live import JOURNAL_FORMAT
 from factory.network.zenoh_bus import ZenohOptions, private_endpoint
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -77,8 +79,81 @@ def test_the_bandit_line_with_two_agent_processes_has_the_single_process_digest(
     assert res.kpis["agents"] == 2 and res.kpis["agents_lost"] == 0
 
 
+#: The six controllers with a 1 ms fieldbus: the agents then run them in windows of 0.5 ms
+#: (the areas' LAN latency, the last hop of every message to them).
+FIELDBUS = [f"computers.{n}.io_latency=1ms" for names in AGENTS.values() for n in names]
+
+
+def _journal(path: Path, faults: list[dict[str, object]]) -> Path:
+    lines = [{"journal": JOURNAL_FORMAT, "poll_s": 60.0}]
+    lines += [{"t_s": 60.0 * k, "k": k, "fault": f} for k, f in enumerate(faults, 1)]
+    path.write_text("".join(json.dumps(line) + "\n" for line in lines), encoding="utf-8")
+    return path
+
+
 @pytest.mark.timeout(240)
-def test_a_killed_agent_is_noticed_its_controllers_crash_and_the_run_goes_on() -> None:
+def test_agents_in_windows_have_the_single_process_digest(tmp_path: Path) -> None:
+    overrides = CRASHY + FIELDBUS
+    # the same poll process in both runs; in the agent run its one injection, a crash of a
+    # controller an agent runs, is refused (the kernel cannot reach into an agent's window)
+    quiet = _journal(tmp_path / "quiet.jsonl", [])
+    refused = _journal(tmp_path / "refused.jsonl", [{"kind": "computer-crash", "target": "cim/c-f1", "duration": 60}])
+    local = factory.run(BANDIT, until="1h", warmup="0s", overrides=overrides, events="none", replay=quiet)
+    endpoint = private_endpoint()
+    procs = {name: _agent(endpoint, name) for name in AGENTS}
+    try:
+        res = factory.run(
+            BANDIT,
+            until="1h",
+            warmup="0s",
+            overrides=overrides,
+            events="none",
+            bus="zenoh",
+            zenoh=ZenohOptions(listen=endpoint),
+            agents=AGENTS,
+            replay=refused,
+        )
+        codes = {name: p.wait(timeout=30) for name, p in procs.items()}
+    finally:
+        for p in procs.values():
+            p.kill()
+    assert codes == {"a1": 0, "a2": 0}
+    assert res.kpis["agent_window_s"] == 0.0005
+    # windows jump from event to event: a few thousand, not the 7.2 million ticks of 0.5 ms in 1 h
+    assert 100 < res.kpis["agent_windows"] < 20_000
+    assert res.kpis["injections_target_refused"] == 1 and res.kpis["injections_applied"] == 0
+    assert res.digest() == local.digest()
+    assert res.events_processed == local.events_processed
+    cols = ["seq", "source", "dest", "type", "sent_s", "delivered_s", "status"]
+    assert res.messages[cols].equals(local.messages[cols])
+    remote = sorted(n for names in AGENTS.values() for n in names)
+    mine = res.computers.set_index("computer").loc[remote]
+    theirs = local.computers.set_index("computer").loc[remote]
+    stats = ["crashes", "down_s", "retries", "given_up", "resent", "duplicates", "units", "downloads"]
+    assert mine[stats].equals(theirs[stats])
+    assert (mine.loc[["c-asrs", "c-f1", "c-f2", "c-m1"], "units"] > 0).all() and mine.loc["c-f1", "crashes"] >= 2
+    # and the fieldbus really changed the run: without it, it is another one
+    assert local.digest() != factory.run(BANDIT, until="1h", warmup="0s", overrides=CRASHY, events="none").digest()
+
+
+def test_a_fault_into_a_controller_an_agent_runs_in_windows_is_refused_before_the_run() -> None:
+    with pytest.raises(ValueError, match=r"faults\[0\]\.target: 'cim/c-f\*' hits cim/c-f1, which agent 'a1' runs"):
+        factory.run(
+            BANDIT,
+            until="10m",
+            warmup="0s",
+            overrides=FIELDBUS,
+            faults=[{"kind": "computer-crash", "target": "cim/c-f*", "at": "5m", "duration": 60}],
+            bus="zenoh",
+            zenoh=ZenohOptions(listen=private_endpoint()),
+            agents=AGENTS,
+            agent_connect_s=0.5,
+        )
+
+
+@pytest.mark.timeout(240)
+@pytest.mark.parametrize("fieldbus", [False, True], ids=["lock-step", "windows"])
+def test_a_killed_agent_is_noticed_its_controllers_crash_and_the_run_goes_on(fieldbus: bool) -> None:
     endpoint = private_endpoint()
     proc = _agent(endpoint, "front")
     killed: list[float] = []
@@ -99,6 +174,7 @@ def test_a_killed_agent_is_noticed_its_controllers_crash_and_the_run_goes_on() -
             zenoh=ZenohOptions(listen=endpoint),
             agents={"front": ["c-f1", "c-f2"]},
             progress=progress,
+            overrides=["computers.c-f1.io_latency=1ms", "computers.c-f2.io_latency=1ms"] if fieldbus else [],
         )
     finally:
         proc.kill()
@@ -136,15 +212,24 @@ def test_a_kernel_waits_for_its_agents_a_bounded_time() -> None:
         )
 
 
+def test_a_listen_endpoint_that_is_not_one_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", str(BANDIT), "--bus", "zenoh", "--zenoh-listen", "EP"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --zenoh-listen: 'EP' is not a zenoh endpoint") and err.count("\n") == 1
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
         (["--agent", "a1=c-f1"], "--agent needs --bus zenoh and --zenoh-listen ENDPOINT"),
-        (["--bus", "zenoh", "--zenoh-listen", "EP", "--agent", "a1"], "expected NAME=CELL[,CELL...]"),
-        (["--bus", "zenoh", "--zenoh-listen", "EP", "--agent", "a1=nope"], "the scenario has no computer 'nope'"),
-        (["--bus", "zenoh", "--zenoh-listen", "EP", "--agent", "a1=mes"], "'mes' is a mes computer"),
+        (["--bus", "zenoh", "--zenoh-listen", "tcp/127.0.0.1:9", "--agent", "a1"], "expected NAME=CELL[,CELL...]"),
         (
-            ["--bus", "zenoh", "--zenoh-listen", "EP", "--agent", "a1=c-f1", "--agent", "a2=c-f1"],
+            ["--bus", "zenoh", "--zenoh-listen", "tcp/127.0.0.1:9", "--agent", "a1=nope"],
+            "the scenario has no computer 'nope'",
+        ),
+        (["--bus", "zenoh", "--zenoh-listen", "tcp/127.0.0.1:9", "--agent", "a1=mes"], "'mes' is a mes computer"),
+        (
+            ["--bus", "zenoh", "--zenoh-listen", "tcp/127.0.0.1:9", "--agent", "a1=c-f1", "--agent", "a2=c-f1"],
             "'c-f1' is already run by agent 'a1'",
         ),
     ],
@@ -209,3 +294,28 @@ def test_an_agent_whose_kernel_dies_exits_1_instead_of_waiting() -> None:
     finally:
         kernel.kill()
         agent.kill()
+
+
+def test_a_scenario_fault_into_a_windowed_agents_controller_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    scn = tmp_path / "cell.toml"
+    scn.write_text(
+        '[scenario]\nname = "cell"\nuntil = "1h"\n'
+        '[[sources]]\nname = "in"\npart = "w"\ninterarrival = "1s"\nto = "m1"\n'
+        '[[stations]]\nname = "m1"\nprocess = "2s"\nto = "out"\n[[sinks]]\nname = "out"\n'
+        "[network.areas.a]\n"
+        '[[computers]]\nname = "c1"\nkind = "cell"\narea = "a"\ncontrols = ["m1"]\nio_latency = "1ms"\n'
+        '[[faults]]\nkind = "computer-crash"\ntarget = "cim/c1"\nat = "10m"\nduration = "1m"\n',
+        encoding="utf-8",
+    )
+    args = ["run", str(scn), "--bus", "zenoh", "--zenoh-listen", "tcp/127.0.0.1:9", "--agent", "a1=c1"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "faults[0].target: 'cim/c1' hits cim/c1, which agent 'a1' runs in windows" in err
+    # without the fieldbus the agent runs in lock-step, where faults reach it: no such error
+    # (the run then waits for its agent, which is not there)
+    scn.write_text(scn.read_text(encoding="utf-8").replace('io_latency = "1ms"\n', ""), encoding="utf-8")
+    args[5] = private_endpoint()
+    assert main([*args, "--agent-wait", "0.2"]) == 1
+    assert "did not connect" in capsys.readouterr().err
