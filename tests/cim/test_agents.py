@@ -136,6 +136,32 @@ def test_agents_in_windows_have_the_single_process_digest(tmp_path: Path) -> Non
     assert local.digest() != factory.run(BANDIT, until="1h", warmup="0s", overrides=CRASHY, events="none").digest()
 
 
+@pytest.mark.timeout(120)
+def test_a_fieldbus_controller_next_to_one_without_runs_in_lock_step_with_the_same_digest() -> None:
+    # c-f1 has a fieldbus, c-f2 none: no window is wider than zero, so the agent runs in
+    # lock-step and c-f1's fieldbus messages reach it as requests at their instants
+    overrides = [*CRASHY, "computers.c-f1.io_latency=1ms"]
+    local = factory.run(BANDIT, until="20m", warmup="0s", overrides=overrides, events="none")
+    endpoint = private_endpoint()
+    proc = _agent(endpoint, "front")
+    try:
+        res = factory.run(
+            BANDIT,
+            until="20m",
+            warmup="0s",
+            overrides=overrides,
+            events="none",
+            bus="zenoh",
+            zenoh=ZenohOptions(listen=endpoint),
+            agents={"front": ["c-f1", "c-f2"]},
+        )
+        assert proc.wait(timeout=30) == 0
+    finally:
+        proc.kill()
+    assert res.kpis["agent_window_s"] == 0.0 and res.kpis["agent_windows"] == 0
+    assert res.digest() == local.digest() and res.events_processed == local.events_processed
+
+
 def test_a_fault_into_a_controller_an_agent_runs_in_windows_is_refused_before_the_run() -> None:
     with pytest.raises(ValueError, match=r"faults\[0\]\.target: 'cim/c-f\*' hits cim/c-f1, which agent 'a1' runs"):
         factory.run(
