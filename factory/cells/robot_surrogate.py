@@ -187,6 +187,23 @@ def _frac(x: FloatArray, nodes: FloatArray) -> tuple[NDArray[np.intp], FloatArra
     return i, t - i
 
 
+def _frac_uniform(x: FloatArray, nodes: FloatArray, weight: bool = True) -> Any:
+    """:func:`_frac` of a 1-D array on a grid of at least 2 nodes, in fewer passes (up to rounding); only
+    the lower node index without ``weight``."""
+    n = len(nodes)
+    scale = (n - 1) / float(nodes[-1] - nodes[0])
+    t = np.multiply(x, scale)
+    t -= float(nodes[0]) * scale
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, n - 1.0, out=t)
+    i = t.astype(np.intp)
+    np.minimum(i, n - 2, out=i)
+    if not weight:
+        return i
+    t -= i
+    return i, t
+
+
 def _corners(size: int, weight: Any) -> tuple[int, ...]:
     """The corners (0 lower, 1 upper) of one axis that can carry weight: both, unless the axis has a
     single node or the upper node's weight is one number, exactly 0 or 1 (the other corner adds 0)."""
@@ -321,6 +338,108 @@ class GripTable(_Table):
         r = (2.0 / float(self.g_a)) * np.asarray(mu, dtype=float) * (f / m)
         coords = [_frac(m, self.mass_nodes), _frac(f, self.force_nodes), _frac(r, self.r_nodes)]
         return _interp(self._cum_table(), coords)
+
+    def lookup_cols(
+        self, mass_kg: FloatArray, mu: FloatArray, force_n: float | FloatArray, cols: tuple[int, ...] = (0, 1, 2)
+    ) -> list[FloatArray]:
+        """Columns ``cols`` of :meth:`lookup_cum` (0: ``P(held)``, 1: ``P(held) + P(dropped)``, 2: duration
+        s), each a 1-D array, at 1-D masses and frictions and one force (a number) or one per mass.
+
+        The same multilinear interpolation as :meth:`lookup_cum` (up to rounding), made cheaper for one
+        force: the table is interpolated along the force axis once (kept for the last force), then
+        bilinearly in mass and safety factor, column by column, from four gathers per column.
+        """
+        if np.ndim(force_n):
+            cum = self.lookup_cum(mass_kg, mu, np.asarray(force_n, dtype=float))
+            return [cum[:, c] for c in cols]
+        f = float(force_n)
+        planes = self._planes(f)[0]
+        m = np.asarray(mass_kg, dtype=float)
+        r = np.divide(mu, m)
+        r *= 2.0 * f / float(self.g_a)
+        lower, wr = _frac_uniform(r, self.r_nodes)
+        n_r = len(self.r_nodes)
+        wm = None
+        if len(self.mass_nodes) > 1:
+            im, wm = _frac_uniform(m, self.mass_nodes)
+            im *= n_r
+            lower += im
+            upper = lower + n_r
+        out = []
+        for c in cols:
+            t = planes[c]
+            v = t.take(lower)
+            d = t[1:].take(lower)  # the next node along r
+            d -= v
+            d *= wr
+            v += d
+            if wm is not None:
+                w = t.take(upper)
+                d = t[1:].take(upper)
+                d -= w
+                d *= wr
+                w += d
+                w -= v
+                w *= wm
+                v += w
+            out.append(v)
+        return out
+
+    def outcomes(self, mass_kg: FloatArray, mu: FloatArray, force_n: float | FloatArray, u: FloatArray) -> Any:
+        """Grip outcome codes (int8: 0 held, 1 dropped, 2 crushed) for the uniforms ``u``: held if
+        ``u < P(held)``, dropped if ``u < P(held) + P(dropped)``, else crushed, with the probabilities of
+        :meth:`lookup_cols`. With one force, a (mass, safety factor) cell whose corners all have one
+        outcome (most: the table's outcomes are one-hot) gives it without interpolating (the same code:
+        the interpolation of equal corners is that corner); the others are interpolated."""
+        if np.ndim(force_n):
+            p_held, p_kept = self.lookup_cols(mass_kg, mu, force_n, (0, 1))
+            return (u >= p_held).view(np.int8) + (u >= p_kept).view(np.int8)
+        f = float(force_n)
+        pure = self._planes(f)[1]
+        m = np.asarray(mass_kg, dtype=float)
+        r = np.divide(mu, m)
+        r *= 2.0 * f / float(self.g_a)
+        cell = _frac_uniform(r, self.r_nodes, weight=False)
+        if len(self.mass_nodes) > 1:
+            im = _frac_uniform(m, self.mass_nodes, weight=False)
+            im *= len(self.r_nodes)
+            cell += im
+        code = pure.take(cell)
+        mixed = np.flatnonzero(code < 0)
+        if len(mixed):
+            p_held, p_kept = self.lookup_cols(m[mixed], np.asarray(mu)[mixed], f, (0, 1))
+            um = np.asarray(u)[mixed]
+            code[mixed] = (um >= p_held).view(np.int8) + (um >= p_kept).view(np.int8)
+        return code
+
+    def _planes(self, force_n: float) -> tuple[list[FloatArray], NDArray[np.int8]]:
+        """The table of :meth:`_cum_table` interpolated at ``force_n``, one flat (n_m x FINE) array per
+        column, and the outcome code of every (mass, safety factor) cell ``i_m * FINE + i_r`` whose
+        corners all have that one outcome (-1: mixed). The last force's are kept (and made again if
+        ``probs`` or ``duration`` is replaced)."""
+        key = (force_n, id(self.probs), id(self.duration))
+        cached: tuple[tuple[float, int, int], list[FloatArray], NDArray[np.int8]] | None = getattr(self, "_plane", None)
+        if cached is None or cached[0] != key:
+            cum = self._cum_table()
+            if len(self.force_nodes) > 1:
+                i, w = _frac(np.array(force_n), self.force_nodes)
+                k, wf = int(i), float(w)
+                plane = cum[:, k] * (1.0 - wf) + cum[:, k + 1] * wf
+            else:
+                plane = cum[:, 0]
+            planes = [np.ascontiguousarray(plane[..., c]).ravel() for c in range(plane.shape[-1])]
+            held, kept = planes[0], planes[1]
+            node = np.full(len(held), -1, dtype=np.int8)  # the outcome at a node, if certain there
+            node[held == 1.0] = 0
+            node[(held == 0.0) & (kept == 1.0)] = 1
+            node[(held == 0.0) & (kept == 0.0)] = 2
+            pure = np.where(node == np.append(node[1:], -1), node, -1)  # the next node along r agrees
+            n_r = len(self.r_nodes)
+            if len(self.mass_nodes) > 1:  # and so does the next mass node's
+                pure = np.where(pure == np.append(pure[n_r:], np.full(n_r, -1)), pure, -1)
+            cached = (key, planes, pure.astype(np.int8))
+            self._plane = cached
+        return cached[1], cached[2]
 
     def _cum_table(self) -> FloatArray:
         """The table of :meth:`lookup_cum` (n_m, n_f, FINE, 3), made from ``probs`` and ``duration`` (and

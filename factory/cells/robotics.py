@@ -4,7 +4,8 @@ A station with a ``robot_model`` table asks its :class:`RobotSubsim` (one per se
 about every pick-and-place and gets a :class:`RobotOutcome` with a duration:
 
 * **Grip.** The part's mass (``mass_kg`` within ``+- mass_tolerance``, uniform, stream ``<robot>/mass``)
-  and the friction of each grasp (``mu +- mu_sigma``, normal, ``<robot>/friction``) are drawn; the squeeze
+  and the friction of each grasp (``mu +- mu_sigma``, normal: the first from ``<robot>/friction``, those of
+  the re-picks from ``<robot>/repick-friction``, drawn only for a dropped part) are drawn; the squeeze
   force is ``force_n`` less the gripper's wear (each operation adds an exponential wear share of mean
   ``wear_per_op``, ``<robot>/wear``; scheduled maintenance and a new robot reset it) and less active
   ``gripper-wear`` faults. The grip episode (pymunk, :func:`factory.robots.grip_trial`) ends held,
@@ -17,7 +18,9 @@ about every pick-and-place and gets a :class:`RobotOutcome` with a duration:
   ``offline-nominal`` (nominal inverse kinematics: limited by accuracy) or ``offline-calibrated``
   (Circle Point calibration with instrument noise ``calibration_noise_mm`` and revised Newton-Raphson
   compensation). The placement error is the as-built pose at those joints minus the target plus
-  repeatability noise (``repeatability_mm`` per axis, ``<robot>/repeatability``); beyond
+  repeatability noise (``repeatability_mm`` per axis, ``<robot>/repeatability``; without insertion only
+  the error's norm is needed, and the noise is drawn as its normal component along the systematic error
+  and the chi-square square of the rest: the same distribution of the norm); beyond
   ``place_tolerance_mm`` the placement is a defect.
 * **Insertion** (``insertion = true``): the lateral error and tilt (in the target frame) go into the
   peg-in-hole model (:func:`factory.robots.insert`, the seed's parts and RCC); anything but success is
@@ -27,8 +30,10 @@ A robot is replaced when a failure mode named in ``replace_on`` is repaired: the
 re-taught (``reteach``, the seed's 20-30 min, ``taught``), calibrated (joints x ``calibration_points``
 x ``calibration_point_time``, ``offline-calibrated``) or nothing (``offline-nominal``) before its next
 operation (booked as setup). ``fidelity = "physics"`` runs the sub-simulations every operation;
-``"surrogate"`` looks them up in tables built from physics runs (:mod:`factory.cells.robot_surrogate`).
-Both consume the same random numbers, so they can be compared run for run.
+``"surrogate"`` looks them up in tables built from physics runs (:mod:`factory.cells.robot_surrogate`;
+its uniforms come from ``<robot>/outcome`` and, for re-picks, ``<robot>/repick-outcome``). Both consume
+the same random inputs (a part dropped at its first grasp takes the next ``retries`` re-pick frictions,
+used or not), so they can be compared run for run.
 
 Fault kinds registered here: ``gripper-wear`` (the grip force drops by ``loss`` for ``duration``) and
 ``miscalibration`` (the as-built model drifts for ``duration``, until the robot is re-mastered).
@@ -40,8 +45,9 @@ Fault kinds registered here: ``gripper-wear`` (the grip force drops by ``loss`` 
 
 from __future__ import annotations
 
+import bisect
 import math
-from collections.abc import Generator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple
 
@@ -101,7 +107,9 @@ NonNegReal = Annotated[
     float, PlainValidator(lambda v: _real(v, False)), WithJsonSchema({"type": "number"}), DocType("number >= 0")
 ]
 #: Operations per block of random draws (and of vectorised surrogate outcomes).
-_BLOCK = 4096
+_BLOCK = 8192
+#: Re-pick values a pool draws at least at a time.
+_CHUNK = 256
 FloatArray = NDArray[np.float64]
 
 
@@ -232,6 +240,8 @@ class RobotOutcome(NamedTuple):
     defect: bool
 
 
+#: What :meth:`RobotSubsim.place` gives for placements without a defect or re-pick time.
+_CLEAN = (0, 0.0)
 #: ``tuple.__new__``: a :class:`RobotOutcome` from a tuple of its fields, without a Python call.
 _new_tuple = tuple.__new__
 #: Outcome names by code, as object arrays (a block of codes becomes a list of names in one step).
@@ -239,10 +249,42 @@ _GRIP_NAMES = np.array(GRIP_OUTCOMES, dtype=object)
 _INSERT_NAMES = np.array((None, *INSERT_OUTCOMES), dtype=object)  # index: code + 1 (-1: no insertion)
 
 
+class _Pool:
+    """The values of one random stream by slot: slot ``k`` holds the ``k``-th value ``draw`` makes. They
+    are drawn in chunks as they are needed (a chunk of ``n`` values is the next ``n`` single values, so the
+    chunking changes no slot); the slots before the one asked for last are let go.
+
+    >>> import numpy as np
+    >>> pool = _Pool(np.random.default_rng(3).random)
+    >>> bool(pool.take(300, 2)[1] == np.random.default_rng(3).random(302)[301])
+    True
+    """
+
+    __slots__ = ("_buf", "_draw", "_start")
+
+    def __init__(self, draw: Callable[[int], FloatArray]) -> None:
+        self._draw = draw
+        self._buf: FloatArray = np.zeros(0)
+        self._start = 0
+
+    def take(self, pos: int, n: int) -> FloatArray:
+        """The values of slots ``[pos, pos + n)``; ``pos`` is never below the one asked for last."""
+        assert pos >= self._start
+        need = pos + n - self._start - len(self._buf)
+        if need > 0:
+            self._buf = np.concatenate([self._buf, self._draw(max(need, _CHUNK))])
+        buf = self._buf[pos - self._start :]
+        self._buf, self._start = buf, pos
+        return buf[:n]
+
+
 class RobotSubsim:
     """The sub-simulations of one robot (see the module docstring); ``prefix`` names its streams.
 
-    Random inputs are drawn per stream in blocks of ``_BLOCK`` operations (:meth:`_draw`); at
+    Random inputs are drawn per stream in blocks of ``_BLOCK`` operations (:meth:`_draw`); those of the
+    re-picks only for the operations that drop the part at the first grasp: operation by operation, each
+    such one takes the next ``retries`` slots of the re-pick pools (:class:`_Pool`), whatever its outcome
+    is then and however often it is worked out again. At
     ``fidelity = "surrogate"`` the outcomes of the rest of a block are worked out at once for the
     robot's current state (:meth:`_compute`, vectorised) and again whenever that state changes (wear
     reset, a new robot or program, a fault). :meth:`operate` and :meth:`place` then only hand them out:
@@ -267,6 +309,16 @@ class RobotSubsim:
         self._streams["target"] = sim.stream(f"{prefix}/target")
         self._reteach = cfg.reteach.sampler(sim.stream(f"{prefix}/reteach"))
         self._surrogate = cfg.fidelity == "surrogate"
+        # per-station constants of the draws and outcomes
+        self._a = cfg.retries + 1
+        self._mass = (cfg.mass_kg * (1 - cfg.mass_tolerance), cfg.mass_kg * (1 + cfg.mass_tolerance))
+        self._rep_m = cfg.repeatability_mm / 1e3
+        self._tol_m = cfg.place_tolerance_mm / 1e3
+        repick = sim.stream(f"{prefix}/repick-friction")
+        #: Frictions and outcome uniforms of the re-picks, by slot; slot ``_slot0`` is operation ``_j0``'s.
+        self._mu_pool = _Pool(lambda n: self._friction(repick, n))
+        self._u_pool = _Pool(sim.stream(f"{prefix}/repick-outcome").random)
+        self._slot0 = 0
         #: Grip force wear (share) before operation ``_wi`` of the block; see :attr:`wear`.
         self._wear = 0.0
         self._wi = 0
@@ -276,14 +328,20 @@ class RobotSubsim:
         self._i = _BLOCK
         self._done = 0
         self._j0 = self._folded = 0
-        #: Operations below ``_ready`` (``_pready``) have their outcomes (running sums) ready (0: none).
+        #: Operations below ``_ready`` (``_pready``) have their outcomes (their events) ready (0: none).
         self._ready = self._pready = 0
+        #: :meth:`place`: the ready operations with a defect or re-pick time (``_ev_pos``, ascending, with
+        #: those; ``_ev_k``: the next one), and ``_nxt``: the next one's position, at most ``_pready`` (-1:
+        #: none ready), so that ``i + n <= _nxt`` tells that the next ``n`` placements are ready and clean.
+        self._ev_pos: list[int] = []
+        self._ev_bad: list[int] = []
+        self._ev_extra: list[float] = []
+        self._ev_k = 0
+        self._nxt = -1
         self._raw: dict[str, Any] = {}
         self._arr: dict[str, Any] = {}
         self._inc: list[float] = []
         self._rows: list[Any] = []
-        self._cbad: list[int] = []
-        self._cextra: list[float] = []
         self.arm = Arm(
             sim,
             prefix,
@@ -373,24 +431,49 @@ class RobotSubsim:
         """Draw the random inputs of the next ``_BLOCK`` operations, one vectorised call per stream."""
         self._fold()
         self._sync_wear()
-        c, s, a = self.cfg, self._streams, self.cfg.retries + 1
-        self._raw = {
-            "mass": c.mass_kg * (1 + c.mass_tolerance * s["mass"].uniform(-1, 1, _BLOCK)),
-            "mu": np.maximum(0.02, c.mu + c.mu_sigma * s["friction"].standard_normal((_BLOCK, a))),
-            "wear": s["wear"].exponential(c.wear_per_op, _BLOCK) if c.wear_per_op > 0 else np.zeros(_BLOCK),
-            "rep": c.repeatability_mm / 1e3 * s["repeatability"].standard_normal((_BLOCK, 3)),
-            "target": s["target"].integers(0, c.targets, _BLOCK),
-            "u": s["outcome"].random((_BLOCK, a + 1)),
+        self._slot0 = self._slot_at(self._i)
+        c, s, n = self.cfg, self._streams, _BLOCK
+        raw = {
+            "mass": s["mass"].uniform(*self._mass, n),
+            "mu": self._friction(s["friction"], n),
+            "wear": s["wear"].exponential(c.wear_per_op, n) if c.wear_per_op > 0 else np.zeros(n),
+            "target": s["target"].integers(0, c.targets, n),
+            "u": s["outcome"].random(n),
         }
-        self._inc = self._raw["wear"].tolist() if c.wear_per_op > 0 else []
+        rng = s["repeatability"]
+        if c.insertion:
+            raw["rep"] = rng.normal(0.0, self._rep_m, (n, 3))
+            raw["u_insert"] = s["outcome"].random(n)
+        else:  # only the error's norm matters: the noise along the systematic error, and across it squared
+            raw["rep"] = rng.normal(0.0, self._rep_m, n)
+            across2 = rng.standard_exponential(n)
+            across2 *= 2.0 * self._rep_m**2  # s^2 chi-square(2)
+            raw["rep2"] = across2
+        self._raw = raw
+        self._inc = raw["wear"].tolist() if c.wear_per_op > 0 else []
         self._i = self._done = self._j0 = self._folded = self._wi = 0
         self._ready = self._pready = 0
+        self._nxt = -1
         self._arr = {}
+
+    def _friction(self, rng: np.random.Generator, n: int) -> FloatArray:
+        """``n`` grasp frictions: normal ``mu +- mu_sigma``, at least 0.02."""
+        mu = rng.normal(self.cfg.mu, self.cfg.mu_sigma, n)
+        return np.maximum(mu, 0.02, out=mu)
+
+    def _slot_at(self, i: int) -> int:
+        """The first re-pick slot of operation ``i`` of the block (``i`` at least ``_j0``): ``_slot0`` plus
+        ``retries`` per operation of the computed range before ``i`` that dropped its part at the first grasp."""
+        rows = self._arr.get("rows")
+        if rows is None or i <= self._j0:
+            return self._slot0
+        return self._slot0 + (self._a - 1) * int(np.searchsorted(rows, i - self._j0))
 
     def _invalidate(self) -> None:
         """The robot's state changed: outcomes not yet handed out are worked out again."""
         self._done = self._i
         self._ready = self._pready = 0
+        self._nxt = -1
 
     def _force(self, wear: Any) -> Any:
         """Squeeze force per finger, N, at the given wear share(s)."""
@@ -400,12 +483,14 @@ class RobotSubsim:
     def _compute(self) -> None:
         """Surrogate outcomes of the rest of the block for the current state (vectorized).
 
-        Attempt by attempt: every operation grips once; those that dropped the part grip again with
-        the next friction draw, up to ``retries`` times (a uniform ``u`` of the ``outcome`` stream per
-        attempt decides held / dropped / crushed from the interpolated probabilities)."""
+        Every operation grips once (friction and outcome uniform from the block); those that dropped the
+        part grip again with the frictions and uniforms of their re-pick slots, attempt by attempt, up to
+        ``retries`` times (a uniform ``u`` per attempt decides held / dropped / crushed from the
+        interpolated probabilities)."""
         self._fold()
         self._sync_wear()
-        i, raw, cfg = self._i, self._raw, self.cfg
+        i, raw, cfg, a = self._i, self._raw, self.cfg, self._a
+        self._slot0 = self._slot_at(i)
         n = _BLOCK - i
         force: Any
         if cfg.wear_per_op > 0:
@@ -416,86 +501,87 @@ class RobotSubsim:
             force = self._force(wear)
         else:
             force = float(self._force(self._wear))  # one force for the whole block
-        mass, mu, u = raw["mass"][i:], raw["mu"][i:], raw["u"][i:]
-        a = mu.shape[1]
+        mass, mu = raw["mass"][i:], raw["mu"][i:]
         table = self.grip_table
         assert table is not None
-        final = np.empty(n, dtype=np.int64)
-        attempts = np.empty(n, dtype=np.int64)
-        extra = np.zeros(n)
-        first = np.zeros(n)
-        rows: Any = None  # the operations still gripping (None: all of them)
-        m, f = mass, force
-        for t in range(a):
-            if rows is None:
-                look = table.lookup_cum(m, mu[:, t], f)
-                ut = u[:, t]
-            else:
-                look = table.lookup_cum(m, mu[rows, t], f)
-                ut = u[rows, t]
-            code = (ut >= look[:, 0]).view(np.int8) + (ut >= look[:, 1]).view(np.int8)
-            if rows is None:
-                first = look[:, 2]
-            else:
-                extra[rows] += look[:, 2]
-            go = code == 1
-            if t == a - 1:
-                go[:] = False
-            stop = ~go
-            at = np.arange(n)[stop] if rows is None else rows[stop]
-            final[at] = code[stop]
-            attempts[at] = t + 1
-            if not go.any():
-                break
-            rows = np.flatnonzero(go) if rows is None else rows[go]
-            m = m[go]
-            if np.ndim(f):
-                f = f[go]
-        total = first + extra
-        held = final == 0
+        final = table.outcomes(mass, mu, force, raw["u"][i:])  # the first grasp's duration: when asked
+        # the operations that dropped the part at the first grasp and grip again (few, as a rule): their
+        # attempts and re-pick time, by row
+        rows = np.flatnonzero(final == 1) if a > 1 else np.zeros(0, dtype=np.intp)
+        k = len(rows)
+        r_attempts = np.ones(k, dtype=np.int64)
+        r_extra = np.zeros(k)
+        if k:
+            mu_r = self._mu_pool.take(self._slot0, k * (a - 1)).reshape(k, a - 1)
+            u_r = self._u_pool.take(self._slot0, k * (a - 1)).reshape(k, a - 1)
+            sel = np.arange(k)  # the rows still gripping
+            m, f = mass[rows], force[rows] if np.ndim(force) else force
+            for t in range(1, a):
+                ut = u_r[sel, t - 1]
+                p_held, p_kept, dur = table.lookup_cols(m, mu_r[sel, t - 1], f)
+                code = (ut >= p_held).view(np.int8) + (ut >= p_kept).view(np.int8)
+                r_extra[sel] += dur
+                r_attempts[sel] = t + 1
+                final[rows[sel]] = code
+                go = code == 1
+                if t == a - 1 or not go.any():
+                    break
+                sel, m = sel[go], m[go]
+                if np.ndim(f):
+                    f = f[go]
+        lost = np.flatnonzero(final)
+        target, rep = raw["target"][i:], raw["rep"][i:]
         if cfg.insertion:
-            lat, tilt, err = self._geometry(raw["target"][i:], raw["rep"][i:])
+            lat, tilt, err = self._geometry(target, rep)
         else:
-            err = self._error(raw["target"][i:], raw["rep"][i:])
-        err_m = np.where(held, err, np.nan)
-        err_mm = err_m * 1e3
-        bad_place = held & (err_mm > cfg.place_tolerance_mm)
-        ins = np.full(n, -1)
+            err = self._error(target, rep, raw["rep2"][i:])
+        err[lost] = np.nan  # no placement error without a part
+        bad_place = err > self._tol_m  # False where nan
+        defect = bad_place.copy()
+        defect[lost] = True
+        arr = {
+            "final": final,
+            "rows": rows,
+            "r_attempts": r_attempts,
+            "r_extra": r_extra,
+            "grip_in": (mass, mu, force),
+            "err_m": err,
+            "bad_place": bad_place,
+            "defects": defect,
+        }
         if cfg.insertion:
             assert self.insert_table is not None
             pi = np.cumsum(self.insert_table.lookup(lat, tilt), axis=-1)
-            ins = np.where(held, (raw["u"][i:, -1:] >= pi[:, :-1]).sum(axis=1), -1)
-        defect = ~held | bad_place | (ins > 0)
-        self._arr = {
-            "attempts": attempts,
-            "drops": attempts - 1 + (final == 1),
-            "lost": ~held,
-            "crushes": final == 2,
-            "place_defects": bad_place,
-            "defects": defect,
-            "err_mm": err_mm,
-            "ins": ins,
-            "final": final,
-            "total": total,
-            "extra": extra,
-            "err_m": err_m,
-        }
+            ins = np.where(final == 0, (raw["u_insert"][i:, None] >= pi[:, :-1]).sum(axis=1), -1)
+            defect |= ins > 0
+            arr["ins"] = ins
+        self._arr = arr
         self._j0 = self._folded = i
         self._done = _BLOCK
         self._ready = self._pready = 0
+        self._nxt = -1
 
     def _make_outcomes(self) -> None:
         """The fields of the :class:`RobotOutcome` of every computed operation, as plain tuples indexed by
         operation (``_rows``); :meth:`operate` makes the outcome from its row. (Plain tuples of numbers and
         strings leave the garbage collector's lists at its next pass; named tuples would stay on them.)"""
         arr = self._arr
+        ins = arr.get("ins")
+        assert self.grip_table is not None
+        mass, mu, force = arr["grip_in"]
+        total = self.grip_table.lookup_cols(mass, mu, force, (2,))[0]  # the first grasp's
+        attempts = np.ones(len(total), dtype=np.int64)
+        attempts[arr["rows"]] = arr["r_attempts"]
+        extra = np.zeros(len(total))
+        extra[arr["rows"]] = arr["r_extra"]
+        total += extra
         rows = zip(
             _GRIP_NAMES[arr["final"]].tolist(),
-            arr["attempts"].tolist(),
-            arr["total"].tolist(),
-            arr["extra"].tolist(),
+            attempts.tolist(),
+            total.tolist(),
+            extra.tolist(),
             arr["err_m"].tolist(),
-            _INSERT_NAMES[arr["ins"] + 1].tolist(),
+            _INSERT_NAMES[ins + 1].tolist() if ins is not None else [None] * len(arr["final"]),
             arr["defects"].tolist(),
             strict=True,
         )
@@ -503,15 +589,16 @@ class RobotSubsim:
         self._rows.extend(rows)
         self._ready = self._done
 
-    def _make_sums(self) -> None:
-        """Running sums of defects and extra time (s) over the computed operations, indexed by operation:
-        operations ``[i, e)`` have ``_cbad[e] - _cbad[i]`` defects and ``_cextra[e] - _cextra[i]`` s."""
+    def _make_events(self) -> None:
+        """The computed operations with a defect or re-pick time (few, as a rule), for :meth:`place`."""
         arr, j0 = self._arr, self._j0
-        cbad = np.zeros(_BLOCK + 1, dtype=np.int64)
-        np.cumsum(arr["defects"], out=cbad[j0 + 1 :])
-        cextra = np.zeros(_BLOCK + 1)
-        np.cumsum(arr["extra"], out=cextra[j0 + 1 :])
-        self._cbad, self._cextra = cbad.tolist(), cextra.tolist()
+        at = np.union1d(np.flatnonzero(arr["defects"]), arr["rows"])
+        extra = np.zeros(len(at))
+        extra[np.searchsorted(at, arr["rows"])] = arr["r_extra"]
+        self._ev_pos = (at + j0).tolist()
+        self._ev_bad = arr["defects"][at].view(np.int8).tolist()
+        self._ev_extra = extra.tolist()
+        self._ev_k = bisect.bisect_left(self._ev_pos, self._i)
         self._pready = self._done
 
     def _fold(self) -> None:
@@ -521,32 +608,49 @@ class RobotSubsim:
         a, b = self._folded - self._j0, self._i - self._j0
         arr = self._arr
         n = b - a
-        att = int(arr["attempts"][a:b].sum())
+        final = arr["final"][a:b]  # 0 held, 1 dropped, 2 crushed
+        lost = int(np.count_nonzero(final))
+        crushed = int(final.sum()) - lost
+        lo, hi = np.searchsorted(arr["rows"], (a, b)).tolist()  # the rows re-picked among them
+        att = n + int(arr["r_attempts"][lo:hi].sum()) - (hi - lo)
         self.ops += n
         self.attempts += att
         self.repicks += att - n
-        for name in ("drops", "lost", "crushes", "place_defects", "defects"):
-            setattr(self, name, getattr(self, name) + int(arr[name][a:b].sum()))
-        err = arr["err_mm"][a:b]
-        self._err_blocks.append(err[~np.isnan(err)])
-        if self.cfg.insertion:
-            ins = arr["ins"][a:b]
+        self.drops += att - n + lost - crushed
+        self.lost += lost
+        self.crushes += crushed
+        self.place_defects += int(np.count_nonzero(arr["bad_place"][a:b]))
+        self.defects += int(np.count_nonzero(arr["defects"][a:b]))
+        self._err_blocks.append(arr["err_m"][a:b].copy())  # nan where not held (a copy: no block kept)
+        if "ins" in arr:
+            counts = np.bincount(arr["ins"][a:b] + 1, minlength=len(INSERT_OUTCOMES) + 1).tolist()
             for j in range(len(INSERT_OUTCOMES)):
-                self.insert_outcomes[j] += int((ins == j).sum())
+                self.insert_outcomes[j] += counts[j + 1]
         self._folded = self._i
 
-    def _error(self, target: Any, rep: Any) -> Any:
-        """Placement error norm (m) at the given targets with the given repeatability noise (m)."""
-        e = self.arm.sys_dp[target] + rep
-        return np.sqrt(np.einsum("...i,...i->...", e, e))
+    def _error(self, target: Any, along: Any, across2: Any) -> Any:
+        """Placement error norm (m) at the given targets: the norm of the systematic error plus the
+        repeatability noise, given as its component ``along`` the systematic error (m) and the square of
+        the rest (``across2``, m^2). (For isotropic normal noise of deviation ``s`` per axis these are
+        normal of deviation ``s`` and ``s^2`` times a chi-square with 2 degrees of freedom: the same
+        distribution of the norm as from three normals.)"""
+        sys_dp = self.arm.sys_dp
+        norm = np.take(np.sqrt(np.einsum("ki,ki->k", sys_dp, sys_dp)), target)
+        if np.ndim(norm) == 0:
+            return math.sqrt((float(norm) + float(along)) ** 2 + float(across2))
+        norm += along
+        norm *= norm
+        norm += across2
+        return np.sqrt(norm, out=norm)
 
     def _geometry(self, target: Any, rep: Any) -> tuple[Any, Any, Any]:
         """Lateral error (mm), tilt in the error's plane (rad), placement error norm (m)."""
-        e = self.arm.sys_dp[target] + rep
+        e = np.take(self.arm.sys_dp, target, axis=0)
+        e += rep
         lat = np.hypot(e[..., 0], e[..., 1])
         safe = np.where(lat > 0, lat, 1.0)
         ux, uy = e[..., 0] / safe, e[..., 1] / safe
-        dphi = self.arm.sys_dphi[target]
+        dphi = np.take(self.arm.sys_dphi, target, axis=0)
         tilt = -uy * dphi[..., 0] + ux * dphi[..., 1]
         return lat * 1e3, tilt, np.sqrt(np.einsum("...i,...i->...", e, e))
 
@@ -572,16 +676,19 @@ class RobotSubsim:
 
     def _physics(self) -> RobotOutcome:
         self._sync_wear()
-        i, raw, cfg = self._i, self._raw, self.cfg
-        codes: list[int] = []
-        durs: list[float] = []
+        i, raw, cfg, a = self._i, self._raw, self.cfg, self._a
         force = float(self._force(self._wear))
-        for mu in raw["mu"][i].tolist():
-            c, d = grip_physics(self._gspec, float(raw["mass"][i]), mu, force)
-            codes.append(c)
-            durs.append(d)
-            if c != 1:
-                break
+        mass = float(raw["mass"][i])
+        c, d = grip_physics(self._gspec, mass, float(raw["mu"][i]), force)
+        codes, durs = [c], [d]
+        if c == 1 and a > 1:  # dropped: re-pick with the frictions of the next slots
+            for mu in self._mu_pool.take(self._slot0, a - 1).tolist():
+                c, d = grip_physics(self._gspec, mass, mu, force)
+                codes.append(c)
+                durs.append(d)
+                if c != 1:
+                    break
+            self._slot0 += a - 1
         self._i = i + 1
         n, final = len(codes), codes[-1]
         self.ops += 1
@@ -593,14 +700,16 @@ class RobotSubsim:
             self.crushes += final == 2
             self.defects += 1
             return RobotOutcome(GRIP_OUTCOMES[final], n, sum(durs), sum(durs[1:]), math.nan, None, True)
-        lat, tilt, err = self._geometry(raw["target"][i], raw["rep"][i])
         ins = None
         if cfg.insertion:
             assert self._ispec is not None
+            lat, tilt, err = self._geometry(raw["target"][i], raw["rep"][i])
             ins = insert_physics(self._ispec, float(lat), float(tilt))
-        err_mm = float(err) * 1e3
-        self._err_blocks.append(np.array([err_mm]))
-        bad_place = err_mm > cfg.place_tolerance_mm
+        else:
+            err = self._error(raw["target"][i], raw["rep"][i], raw["rep2"][i])
+        err_m = float(err)
+        self._err_blocks.append(np.array([err_m]))
+        bad_place = err_m > self._tol_m
         self.place_defects += bad_place
         name = None
         if ins is not None:
@@ -608,20 +717,18 @@ class RobotSubsim:
             self.insert_outcomes[ins] += 1
         defect = bad_place or (ins is not None and ins != 0)
         self.defects += defect
-        return RobotOutcome("held", n, sum(durs), sum(durs[1:]), float(err), name, defect)
+        return RobotOutcome("held", n, sum(durs), sum(durs[1:]), err_m, name, defect)
 
     def place(self, n: int) -> tuple[int, float]:
         """``n`` placements of a placer: (defective placements, extra time s); a lost part is a defect."""
-        i = self._i
-        e = i + n
-        if i < self._pready and e <= self._pready:  # all n outcomes are ready
+        e = self._i + n
+        if e <= self._nxt:  # all n outcomes are ready, without a defect or a re-pick
             self._i = e
-            cbad, cextra = self._cbad, self._cextra
-            return cbad[e] - cbad[i], cextra[e] - cextra[i]
+            return _CLEAN
         return self._place(n)
 
     def _place(self, n: int) -> tuple[int, float]:
-        """:meth:`place` across blocks, with new outcomes or with the physics."""
+        """:meth:`place` with defects or re-picks, across blocks, with new outcomes or with the physics."""
         if not self._surrogate:
             outs = [self.operate() for _ in range(n)]
             return sum(o.defect for o in outs), sum(o.extra_s for o in outs)
@@ -632,19 +739,27 @@ class RobotSubsim:
             if self._done <= self._i:
                 self._compute()
             if self._pready <= self._i:
-                self._make_sums()
-            m = min(n, self._pready - self._i)
-            b, x = self.place(m)
-            bad += b
-            extra += x
-            n -= m
+                self._make_events()
+            i = self._i
+            e = min(i + n, self._pready)
+            pos = self._ev_pos
+            k = bisect.bisect_left(pos, i, self._ev_k)  # (operate may have gone past some)
+            while k < len(pos) and pos[k] < e:
+                bad += self._ev_bad[k]
+                extra += self._ev_extra[k]
+                k += 1
+            self._ev_k = k
+            self._nxt = min(pos[k], self._pready) if k < len(pos) else self._pready
+            self._i = e
+            n -= e - i
         return bad, extra
 
     @property
     def errors(self) -> FloatArray:
         """Placement errors of the held parts since the warm-up, mm."""
         self._fold()
-        return np.concatenate(self._err_blocks) if self._err_blocks else np.zeros(0)
+        err = np.concatenate(self._err_blocks) if self._err_blocks else np.zeros(0)
+        return err[~np.isnan(err)] * 1e3
 
     # -- statistics ---------------------------------------------------------------------------------------
     def reset(self, now: float) -> None:
@@ -653,6 +768,7 @@ class RobotSubsim:
         self.ops = self.attempts = self.drops = self.repicks = self.lost = self.crushes = 0
         self.place_defects = self.defects = self.replacements = 0
         self.insert_outcomes = [0] * len(INSERT_OUTCOMES)
+        #: Placement errors (m, nan: not held) of the operations since the warm-up, by stretch.
         self._err_blocks: list[FloatArray] = []
         self.calibration_s = self.reteach_s = 0.0
 

@@ -273,3 +273,34 @@ def test_operate_and_place_hand_out_the_same_outcomes(cache: Path) -> None:
         assert getattr(one, name) == getattr(many, name), name
     assert one.ops == 1500 and one.drops > 0
     assert one.wear == pytest.approx(many.wear)
+
+
+def test_outcomes_do_not_depend_on_how_often_they_are_worked_out(cache: Path) -> None:
+    """Re-picks take their random inputs by slot (operation by operation), so working the outcomes out
+    again (as a state change does) for an unchanged state changes none of them."""
+    from factory.cells.robotics import _BLOCK, RobotSubsim
+
+    cfg = RobotModelConfig.model_validate(
+        {"force_n": 1.2, "lift_mm": 20, "transfer_mm": 20, "retries": 2, "cache_dir": str(cache)}
+    )
+    gt = load_or_build(cfg.grip_spec(), cache)
+    for call in ("operate", "place"):
+        plain, redone = (RobotSubsim(factory.Simulation(9), "cells/R07", cfg, gt) for _ in range(2))
+        got: list[list[object]] = [[], []]
+        for k in range(_BLOCK + 1000):  # crosses a block
+            if k % 7 == 3:
+                redone.set_loss("none", None)  # ends a fault that never began: the same state
+            for sub, out in zip((plain, redone), got, strict=True):
+                if call == "operate":
+                    o = sub.operate()
+                    out.append(o._replace(error_m=None) if math.isnan(o.error_m) else o)  # nan != nan
+                else:  # running sums from another start: the same up to rounding
+                    bad, extra = sub.place(1)
+                    out.append((bad, round(extra, 9)))
+        assert got[0] == got[1]
+        np.testing.assert_array_equal(plain.errors, redone.errors)  # reading the errors folds the counters in
+        for name in ("attempts", "drops", "repicks", "lost", "crushes", "defects"):
+            assert getattr(plain, name) == getattr(redone, name), name
+        assert plain.repicks > 500
+        if call == "operate":
+            assert any(getattr(o, "attempts", 0) == 3 for o in got[0])  # some re-picks dropped again
