@@ -11,12 +11,14 @@ arrives (latency, bandwidth, cut links, drops: the same model as
   and the hub;
 * a message is published when it is sent, on the key
   ``factory/<run>/<area>/<receiver>/<message type>``, its payload in the message
-  schema's canonical JSON, its attachment ``[source path, sequence, message id,
-  attempt, receiver path, type, send time]``;
+  schema's canonical JSON, its attachment the UTF-8 text ``source path, sequence,
+  message id, attempt, receiver path, type, send time (s, repr)`` separated by
+  ``\x1f`` (the ASCII unit separator; cheaper to make and read than JSON: see
+  :func:`attachment` and :func:`attachment_key`);
 * what arrives waits in the receiving session's zenoh queue (a FIFO channel: no
   Python callback per message competing with the simulation for the
   interpreter); when the simulated network says the message has arrived, the
-  bus's admission step drains the queues into an inbox and takes it from there —
+  bus's admission step drains the receiving area's queue into an inbox and takes it from there —
   waiting (in wall-clock time: polling for ``_SPIN_S``, then sleeping between
   polls) only if zenoh has not delivered it yet — and decodes what came over
   zenoh. Simulated time never passes a delivery that has not been received.
@@ -66,6 +68,8 @@ __all__ = [
     "TELEMETRY_KEY",
     "ZenohBus",
     "ZenohOptions",
+    "attachment",
+    "attachment_key",
     "client_config",
     "private_endpoint",
 ]
@@ -81,6 +85,30 @@ _UNIX_PATH_MAX = 107  # sun_path holds 108 bytes with the terminating NUL
 _SPIN_S = 0.002  # wall seconds to poll for a message not received yet before sleeping between polls
 _FIFO = 1 << 20  # messages a session's queue holds (more than ever are in flight at once)
 _counter = itertools.count()
+_SEP = "\x1f"  # between the fields of an attachment (never in a path, a type or a number)
+
+
+def attachment(header: Header) -> bytes:
+    """The attachment of a message: its header's fields as text separated by ``\x1f``.
+
+    >>> h = Header("cells/R01", "areas/a1", 7, 7, 0, "unit-done", 12.5, "")
+    >>> attachment(h)
+    b'cells/R01\\x1f7\\x1f7\\x1f0\\x1fareas/a1\\x1funit-done\\x1f12.5'
+    >>> attachment_key(attachment(h))
+    ('cells/R01', 7)
+    """
+    return (
+        f"{header.source}{_SEP}{header.seq}{_SEP}{header.msg_id}{_SEP}{header.attempt}{_SEP}"
+        f"{header.dest}{_SEP}{header.type}{_SEP}{header.sent_s!r}"
+    ).encode()
+
+
+def attachment_key(data: bytes) -> tuple[str, int]:
+    """(source path, sequence) of an attachment made by :func:`attachment`; ``ValueError`` if it is not one."""
+    parts = data.split(b"\x1f", 2)
+    if len(parts) != 3:
+        raise ValueError("not an attachment of the zenoh bus")
+    return parts[0].decode(), int(parts[1])
 
 
 def private_endpoint() -> str:
@@ -126,6 +154,8 @@ def _base_config(mode: str, config_file: str | None = None) -> Any:
     if not config_file:
         conf.insert_json5("scouting/multicast/enabled", "false")
         conf.insert_json5("scouting/gossip/enabled", "false")
+        # with scouting off there is nobody to wait for: a router would otherwise wait 0.5 s in open
+        conf.insert_json5("scouting/delay", "0")
     conf.insert_json5("open/return_conditions/declares", "false")
     return conf
 
@@ -165,7 +195,7 @@ class ZenohBus(Bus):
         self._area_of: dict[str, str] = {}
         self._sessions: dict[str, Any] = {}
         self._subscribers: list[Any] = []
-        self._fifos: list[Any] = []
+        self._fifos: dict[str, Any] = {}  # by area
         self._publishers: dict[tuple[str, str, str], Any] = {}
         self._closed = False
         hub_conf = _base_config("router", self.options.config_file)
@@ -181,8 +211,12 @@ class ZenohBus(Bus):
                 # callback per message competing with the simulation for the interpreter)
                 sub = session.declare_subscriber(key, zenoh.handlers.FifoChannel(_FIFO))
                 self._subscribers.append(sub)
-                self._fifos.append(sub)
+                self._fifos[area] = sub
             self._telemetry = self.hub.declare_publisher(TELEMETRY_KEY.format(run=run), congestion_control=self._drop)
+            # whether a watcher is subscribed: kept by zenoh's matching listener (not asked per delivery)
+            self._watched = False
+            self._subscribers.append(self._telemetry.declare_matching_listener(self._matching))
+            self._watched = bool(self._telemetry.matching_status.matching)  # type: ignore[attr-defined]
             for key in (INJECT_KEY.format(run=run), "factory/@inject"):
                 self._subscribers.append(self.hub.declare_subscriber(key, self._injection))
         except BaseException:
@@ -191,14 +225,16 @@ class ZenohBus(Bus):
         log.info("zenoh bus of run %s listening on %s", run, self.endpoint)
 
     # -- zenoh threads -------------------------------------------------------
+    def _matching(self, status: Any) -> None:
+        self._watched = bool(status.matching)
+
     def _received(self, sample: Any) -> None:
         att = sample.attachment
         if att is None:
             return
         try:
-            source, seq = json.loads(att.to_bytes())[:2]
-            key = (str(source), int(seq))
-        except (ValueError, TypeError):
+            key = attachment_key(att.to_bytes())
+        except (ValueError, UnicodeDecodeError):
             log.warning("zenoh: a message without a valid attachment on %s was ignored", sample.key_expr)
             return
         if key in self._dropped:
@@ -206,10 +242,11 @@ class ZenohBus(Bus):
             return
         self._inbox[key] = sample.payload.to_bytes()
 
-    def _drain(self) -> None:
-        """Take every message the sessions have received so far into the inbox."""
+    def _drain(self, area: str | None = None) -> None:
+        """Take every message the session of ``area`` (default: every session) has received so far into
+        the inbox."""
         take = self._received
-        for fifo in self._fifos:
+        for fifo in self._fifos.values() if area is None else (self._fifos[area],):
             sample = fifo.try_recv()
             while sample is not None:
                 take(sample)
@@ -258,17 +295,13 @@ class ZenohBus(Bus):
         return f"factory/{self.run}/{self.area(header.dest)}/{name}/{header.type}"
 
     def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
-        attachment = json.dumps(
-            [header.source, header.seq, header.msg_id, header.attempt, header.dest, header.type, header.sent_s],
-            separators=(",", ":"),
-        ).encode()
         route = (header.source, header.dest, header.type)
         pub = self._publishers.get(route)
         if pub is None:  # one publisher per (sender, receiver, type): declared once, reused
             session = self._sessions[self.area(header.source)]
             pub = session.declare_publisher(self.zenoh_key(header), congestion_control=self._block)
             self._publishers[route] = pub
-        pub.put(payload, attachment=attachment)
+        pub.put(payload, attachment=attachment(header))
         self.n_published += 1
         self.network.transmit(
             self.hosts[header.source],
@@ -293,7 +326,8 @@ class ZenohBus(Bus):
         data = inbox.pop(key, None)
         if data is not None:
             return data
-        self._drain()
+        area = self.area(header.dest)  # the session that receives it
+        self._drain(area)
         data = inbox.pop(key, None)
         if data is not None:
             return data
@@ -305,7 +339,7 @@ class ZenohBus(Bus):
         while True:
             if pause:
                 time.sleep(pause)
-            self._drain()
+            self._drain(area)
             data = inbox.pop(key, None)
             if data is not None:
                 return data
@@ -320,7 +354,7 @@ class ZenohBus(Bus):
 
     def delivered(self, header: Header, payload: bytes, now: float) -> None:
         """Telemetry of one delivery (only while someone watches)."""
-        if self._telemetry.matching_status.matching:  # type: ignore[attr-defined]
+        if self._watched:
             self.n_telemetry += 1
             line = {
                 "n": self.n_telemetry,
