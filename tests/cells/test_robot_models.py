@@ -304,3 +304,43 @@ def test_outcomes_do_not_depend_on_how_often_they_are_worked_out(cache: Path) ->
         assert plain.repicks > 500
         if call == "operate":
             assert any(getattr(o, "attempts", 0) == 3 for o in got[0])  # some re-picks dropped again
+
+
+@pytest.mark.parametrize("fidelity", ["surrogate", "physics"])
+def test_placement_error_norm_has_the_distribution_of_three_noise_draws(cache: Path, fidelity: str) -> None:
+    """Without insertion the error's norm is drawn from 2 numbers (the noise along the systematic error,
+    and s^2 chi-square(2) across it); its distribution must be that of |systematic + N(0, s^2 I3)|, the
+    3-draw form, at every target (two-sample Kolmogorov-Smirnov against a direct Monte Carlo)."""
+    from factory.cells.robotics import RobotSubsim
+
+    rep_mm = 1.0  # as large as the systematic error (about 1.3 mm, offline-nominal): both parts matter
+    cfg = RobotModelConfig.model_validate(
+        {
+            "force_n": 3.0,
+            "lift_mm": 20,
+            "transfer_mm": 20,
+            "retries": 0,
+            "mu_sigma": 0.0,
+            "programming": "offline-nominal",
+            "repeatability_mm": rep_mm,
+            "fidelity": fidelity,
+            "cache_dir": str(cache),
+        }
+    )
+    gt = load_or_build(cfg.grip_spec(), cache) if fidelity == "surrogate" else None
+    sub = RobotSubsim(factory.Simulation(11), "cells/R07", cfg, gt)
+    n = 6000 if fidelity == "surrogate" else 200
+    outs = [sub.operate() for _ in range(n)]
+    got = np.array([o.error_m for o in outs if o.grip == "held"]) * 1e3
+    assert len(got) > 0.9 * n
+    np.testing.assert_array_equal(np.sort(got), np.sort(sub.errors))
+    rng = np.random.default_rng(12345)
+    sys_mm = sub.arm.sys_dp * 1e3
+    direct = np.linalg.norm(sys_mm[rng.integers(0, len(sys_mm), 40000)] + rng.normal(0, rep_mm, (40000, 3)), axis=1)
+    assert stats.ks_2samp(got, direct).pvalue > 0.01
+    # the test can tell: without the across part (noise along the error only) the norms differ
+    along_only = np.abs(
+        np.linalg.norm(sys_mm[rng.integers(0, len(sys_mm), 40000)], axis=1) + rng.normal(0, rep_mm, 40000)
+    )
+    if fidelity == "surrogate":
+        assert stats.ks_2samp(got, along_only).pvalue < 1e-6
