@@ -39,10 +39,6 @@ The configuration is :class:`~factory.cells.robot_config.RobotModelConfig`; the 
 ``gripper-wear`` (the grip force drops by ``loss`` for ``duration``, :mod:`factory.cells.robot_faults`) and
 ``miscalibration`` (the as-built model drifts for ``duration``, until the robot is re-mastered,
 :mod:`factory.cells.robot_arm`) act on the :class:`RobotSubsim` of a station.
-
->>> cfg = RobotModelConfig(programming="offline-calibrated")
->>> cfg.calibration_s(6), cfg.fidelity
-(600.0, 'surrogate')
 """
 
 from __future__ import annotations
