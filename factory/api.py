@@ -43,7 +43,7 @@ import pandas as pd
 
 from ._version import __version__
 from .atomic import write_text_atomic, write_with
-from .cells.feeders import FEEDER_COLUMNS
+from .cells.feeding.components import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
 from .faults.spec import FaultSpec
 from .reports.economics import RobotInvestment

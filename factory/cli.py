@@ -38,7 +38,7 @@ from . import cli_urpp
 from ._version import __version__
 from .api import RunResult, run
 from .campaign import command as campaign_command
-from .cells.queues import ModelError
+from .cells.core.queues import ModelError
 from .faults.live import JournalError
 from .reports.kpis import message_summary
 from .reports.report import ReportError, format_tables, load_report, report_tables, write_csv, write_html

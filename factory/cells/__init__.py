@@ -1,50 +1,88 @@
-"""Material-flow stations on the kernel: sources, sinks, buffers, machines,
-conveyors, bowl feeders, magazines, robots, vision and manual stations,
-assembly, failures, repair crews, maintenance and shifts.
+"""Material-flow stations on the kernel, in five rooms:
+
+* :mod:`factory.cells.core` — the station core: nodes and the kind registry, servers
+  with exact equipment states, queues, routing, downtime (failures, crews,
+  maintenance, calendars), device control and the motion-controller protocol;
+* :mod:`factory.cells.stations` — plain stations: sources, sinks, buffers,
+  magazines, machines, assembly, manual and rework, vision and test, conveyors;
+* :mod:`factory.cells.feeding` — bowl feeders and the component feeders of
+  placement robots;
+* :mod:`factory.cells.robotics` — robot and placer stations and their robot
+  sub-simulations;
+* :mod:`factory.cells.special` — the AS/RS, pretest and drilling cells.
+
+The public names of all five are importable from :mod:`factory.cells`.
 
 Each node kind registers itself in :data:`NODE_KINDS` (see
 :func:`register_node_kind`); the scenario loader builds its schema from there.
 """
 
 from ..config import Config
-from .asrs import Asrs, AsrsConfig
-from .assembly import Assembly, AssemblyConfig
-from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
-from .control import DeviceController, Recipe, begin_operation
-from .conveyor import Conveyor, ConveyorConfig
-from .drilling import Drilling, DrillingConfig, InterpolationConfig
-from .failures import (
-    CalendarConfig,
-    CrewConfig,
-    FailureModeConfig,
-    MaintenanceConfig,
-    RepairCrews,
-    breakdown,
-)
-from .feeder import BowlFeeder, BowlFeederConfig, HopperConfig, JamConfig
-from .feeders import Feeder, FeederConfig
-from .machine import Machine, MachineConfig
-from .manual import Manual, ManualConfig, OperatorPoolConfig, Rework, ReworkConfig
-from .node import (
+from .core import (
     NODE_KINDS,
     BuildContext,
+    CalendarConfig,
+    CrewConfig,
+    DeviceController,
     DowntimeConfig,
     EquipmentConfig,
     EquipmentNode,
+    FailureModeConfig,
+    Inlet,
+    MaintenanceConfig,
+    ModelError,
     Node,
     NodeConfig,
+    Queue,
+    Recipe,
+    RepairCrews,
+    RouteSpec,
+    Server,
+    Stop,
+    TypedQueue,
+    begin_operation,
+    breakdown,
     kinds_in,
     register_node_kind,
 )
-from .placer import PlaceConfig, Placer, PlacerConfig
-from .pretest import Pretest, PretestConfig
-from .queues import Inlet, ModelError, Queue, TypedQueue
-from .robot import GripperConfig, PickConfig, Robot, RobotConfig
-from .routes import RouteSpec
-from .server import Server, Stop
-from .sink import Sink, SinkConfig
-from .source import ScheduleEntry, Source, SourceConfig
-from .vision import Tester, TesterConfig, Vision, VisionConfig
+from .feeding import BowlFeeder, BowlFeederConfig, Feeder, FeederConfig, HopperConfig, JamConfig
+from .robotics import (
+    GripperConfig,
+    PickConfig,
+    PlaceConfig,
+    Placer,
+    PlacerConfig,
+    Robot,
+    RobotConfig,
+    RobotModelConfig,
+)
+from .special import Asrs, AsrsConfig, Drilling, DrillingConfig, InterpolationConfig, Pretest, PretestConfig
+from .stations import (
+    Assembly,
+    AssemblyConfig,
+    Buffer,
+    BufferConfig,
+    Conveyor,
+    ConveyorConfig,
+    Machine,
+    MachineConfig,
+    Magazine,
+    MagazineConfig,
+    Manual,
+    ManualConfig,
+    OperatorPoolConfig,
+    Rework,
+    ReworkConfig,
+    ScheduleEntry,
+    Sink,
+    SinkConfig,
+    Source,
+    SourceConfig,
+    Tester,
+    TesterConfig,
+    Vision,
+    VisionConfig,
+)
 
 __all__ = [
     "NODE_KINDS",
@@ -100,6 +138,7 @@ __all__ = [
     "ReworkConfig",
     "Robot",
     "RobotConfig",
+    "RobotModelConfig",
     "RouteSpec",
     "ScheduleEntry",
     "Server",

@@ -38,8 +38,8 @@ from typing import Any, Protocol
 import simpy
 from simpy.events import NORMAL, EventPriority
 
-from ..cells.control import Recipe
-from ..cells.node import EquipmentNode
+from ..cells.core.control import Recipe
+from ..cells.core.node import EquipmentNode
 from ..network.bus import Bus, Delivery, Handler, Header, MessageRecord
 from ..network.messages import Message, decode
 from ..sim.recorder import Recorder

@@ -46,12 +46,12 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
-from ..cells.asrs import Asrs
-from ..cells.control import Recipe
-from ..cells.feeders import Feeder
-from ..cells.node import EquipmentNode
-from ..cells.placer import Placer
-from ..cells.server import Server
+from ..cells.core.control import Recipe
+from ..cells.core.node import EquipmentNode
+from ..cells.core.server import Server
+from ..cells.feeding.components import Feeder
+from ..cells.robotics.placer import Placer
+from ..cells.special.asrs import Asrs
 from ..config import Name, PositiveSeconds, Seconds
 from ..network.bus import Delivery
 from ..network.messages import (

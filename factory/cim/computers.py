@@ -27,8 +27,8 @@ from typing import Any, ClassVar, TypeVar
 import simpy
 from pydantic import Field
 
-from ..cells.control import DeviceController
-from ..cells.node import EquipmentNode, Node
+from ..cells.core.control import DeviceController
+from ..cells.core.node import EquipmentNode, Node
 from ..config import Config, Count, Dist, Name, PositiveSeconds
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..network.bus import Bus, Delivery

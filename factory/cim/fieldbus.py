@@ -37,15 +37,15 @@ from typing import TYPE_CHECKING, Any
 
 import simpy
 
-from ..cells.control import DeviceController, Recipe
-from ..cells.node import EquipmentNode
+from ..cells.core.control import DeviceController, Recipe
+from ..cells.core.node import EquipmentNode
 from ..network.bus import Bus
 from ..sim.simulation import Simulation
 from .io import DeviceIo, DeviceStatus
 
 if TYPE_CHECKING:
-    from ..cells.feeders import Feeder
-    from ..cells.server import Server
+    from ..cells.core.server import Server
+    from ..cells.feeding.components import Feeder
     from ..sim.part import Part
 
 __all__ = [

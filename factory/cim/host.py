@@ -25,9 +25,9 @@ from typing import Literal
 import simpy
 from pydantic import Field
 
-from ..cells.control import Recipe
-from ..cells.node import EquipmentNode
-from ..cells.server import Server
+from ..cells.core.control import Recipe
+from ..cells.core.node import EquipmentNode
+from ..cells.core.server import Server
 from ..config import Name
 from ..network.bus import Delivery
 from ..network.messages import QualityResult

@@ -16,9 +16,9 @@ from typing import Any
 
 import simpy
 
-from ..cells.asrs import Asrs
-from ..cells.node import EquipmentNode
-from ..cells.server import Stop
+from ..cells.core.node import EquipmentNode
+from ..cells.core.server import Stop
+from ..cells.special.asrs import Asrs
 
 __all__ = ["DeviceIo", "DeviceStatus"]
 

@@ -29,9 +29,9 @@ from typing import Any
 
 import simpy
 
-from ..cells.control import Recipe
-from ..cells.node import EquipmentNode
-from ..cells.server import Server
+from ..cells.core.control import Recipe
+from ..cells.core.node import EquipmentNode
+from ..cells.core.server import Server
 from ..network.bus import Bus, Delivery, Header
 from ..network.messages import decode
 from ..sim.part import Part

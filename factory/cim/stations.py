@@ -19,10 +19,10 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
-from ..cells.control import Recipe
-from ..cells.node import EquipmentNode
-from ..cells.pretest import Pretest
-from ..cells.server import Server
+from ..cells.core.control import Recipe
+from ..cells.core.node import EquipmentNode
+from ..cells.core.server import Server
+from ..cells.special.pretest import Pretest
 from ..config import Name, PositiveSeconds
 from ..network.messages import ProductionPerformance, QualityResult
 from ..sim.part import Part

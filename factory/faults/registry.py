@@ -8,7 +8,7 @@ event that fires when the effect is over and the paths of what the fault
 stopped (used to tell whether the control system noticed it).
 
 Kinds register themselves with :func:`register_fault_kind` in the module that
-models their effect (``factory.cells.failures`` registers ``station-breakdown``,
+models their effect (``factory.cells.core.downtime`` registers ``station-breakdown``,
 ``factory.network.topology`` registers ``link-cut``, ...). A scenario naming a
 kind that nobody registered is an error, never a no-op.
 

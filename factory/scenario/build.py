@@ -9,9 +9,9 @@ from typing import Any
 
 import simpy
 
-from ..cells.failures import RepairCrews
-from ..cells.feeders import FeederConfig
-from ..cells.node import NODE_KINDS, BuildContext, Node, NodeConfig
+from ..cells.core.downtime import RepairCrews
+from ..cells.core.node import NODE_KINDS, BuildContext, Node, NodeConfig
+from ..cells.feeding.components import FeederConfig
 from ..cim.computers import COMPUTER_KINDS, CimContext, Computer
 from ..cim.machine_files import MachineFiles
 from ..faults.injector import FaultInjector

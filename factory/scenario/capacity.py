@@ -29,7 +29,7 @@ import itertools
 import math
 from typing import Any
 
-from ..cells.node import NodeConfig
+from ..cells.core.node import NodeConfig
 from ..cim.product import Product
 from .schema import Scenario
 

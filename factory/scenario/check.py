@@ -13,9 +13,9 @@ from typing import Any, cast
 
 import networkx as nx
 
-from ..cells.feeders import FeederConfig
-from ..cells.node import NODE_KINDS, EquipmentNode, NodeConfig
-from ..cells.routes import RouteSpec
+from ..cells.core.node import NODE_KINDS, EquipmentNode, NodeConfig
+from ..cells.core.routing import RouteSpec
+from ..cells.feeding.components import FeederConfig
 from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
 from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration

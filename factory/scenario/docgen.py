@@ -23,15 +23,15 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
-from ..cells.failures import CalendarConfig, CrewConfig, FailureModeConfig, MaintenanceConfig
-from ..cells.feeder import HopperConfig, JamConfig
-from ..cells.feeders import FeederConfig
-from ..cells.manual import OperatorPoolConfig
-from ..cells.node import NODE_KINDS
-from ..cells.placer import PlaceConfig
-from ..cells.robot import GripperConfig, PickConfig
-from ..cells.routes import RouteSpec
-from ..cells.source import ScheduleEntry
+from ..cells.core.downtime import CalendarConfig, CrewConfig, FailureModeConfig, MaintenanceConfig
+from ..cells.core.node import NODE_KINDS
+from ..cells.core.routing import RouteSpec
+from ..cells.feeding.bowl import HopperConfig, JamConfig
+from ..cells.feeding.components import FeederConfig
+from ..cells.robotics.placer import PlaceConfig
+from ..cells.robotics.robot import GripperConfig, PickConfig
+from ..cells.stations.manual import OperatorPoolConfig
+from ..cells.stations.source import ScheduleEntry
 from ..cim.computers import COMPUTER_KINDS, CrashConfig
 from ..cim.machine_files import ProgramConfig
 from ..config import Config, DocType

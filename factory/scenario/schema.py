@@ -14,9 +14,9 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_validator
 
-from ..cells.failures import CalendarConfig, CrewConfig
-from ..cells.manual import OperatorPoolConfig
-from ..cells.node import NodeConfig, kinds_in
+from ..cells.core.downtime import CalendarConfig, CrewConfig
+from ..cells.core.node import NodeConfig, kinds_in
+from ..cells.stations.manual import OperatorPoolConfig
 from ..cim.computers import COMPUTER_KINDS, ComputerConfig
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import Product

@@ -4,7 +4,7 @@ A scenario with ``[urpp]`` gets one :class:`factory.urpp.UrppComputer` (its
 network, nodes, n-version task pipeline, and with ``diagnosis`` its distributed
 diagnosis and reconfiguration); every robot or placer station with
 ``controller = "urpp"`` asks it for one control computation per motion
-(:mod:`factory.cells.motion`), with the deadline ``deadline``:
+(:mod:`factory.cells.core.motion`), with the deadline ``deadline``:
 
 * agreed and in time: the robot moves; agreed on a wrong value (the voters could
   not tell): the motion causes a placement defect;
@@ -32,7 +32,7 @@ import numpy as np
 import simpy
 from pydantic import Field
 
-from ..cells.motion import MotionResult
+from ..cells.core.motion import MotionResult
 from ..config import Name, PositiveSeconds
 from ..faults.spec import FaultSpec
 from ..sim.simulation import Simulation

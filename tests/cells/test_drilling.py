@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import factory
-from factory.cells.drilling import (
+from factory.cells.special.drilling import (
     DrillingConfig,
     expected_interpolation_mse,
     expected_operator_calls,

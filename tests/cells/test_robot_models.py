@@ -11,8 +11,8 @@ import pytest
 from scipy import stats
 
 import factory
-from factory.cells.robot_surrogate import GripTable, load_or_build, table_path
-from factory.cells.robotics import RobotModelConfig
+from factory.cells.robotics.robot_model import RobotModelConfig
+from factory.cells.robotics.surrogate import GripTable, load_or_build, table_path
 
 #: Short grip episodes (20 mm lift and transfer) keep the physics runs cheap.
 GRIP = "force_n = 1.2, lift_mm = 20, transfer_mm = 20, retries = 1"
@@ -243,7 +243,7 @@ def test_cumulative_lookup_matches_the_outcome_probabilities(cache: Path) -> Non
 
 
 def test_operate_and_place_hand_out_the_same_outcomes(cache: Path) -> None:
-    from factory.cells.robotics import RobotSubsim
+    from factory.cells.robotics.subsim import RobotSubsim
 
     cfg = RobotModelConfig.model_validate(
         {"force_n": 1.2, "lift_mm": 20, "transfer_mm": 20, "retries": 1, "wear_per_op": 2e-4, "cache_dir": str(cache)}
@@ -278,7 +278,8 @@ def test_operate_and_place_hand_out_the_same_outcomes(cache: Path) -> None:
 def test_outcomes_do_not_depend_on_how_often_they_are_worked_out(cache: Path) -> None:
     """Re-picks take their random inputs by slot (operation by operation), so working the outcomes out
     again (as a state change does) for an unchanged state changes none of them."""
-    from factory.cells.robotics import _BLOCK, RobotSubsim
+    from factory.cells.robotics.outcomes import BLOCK
+    from factory.cells.robotics.subsim import RobotSubsim
 
     cfg = RobotModelConfig.model_validate(
         {"force_n": 1.2, "lift_mm": 20, "transfer_mm": 20, "retries": 2, "cache_dir": str(cache)}
@@ -287,7 +288,7 @@ def test_outcomes_do_not_depend_on_how_often_they_are_worked_out(cache: Path) ->
     for call in ("operate", "place"):
         plain, redone = (RobotSubsim(factory.Simulation(9), "cells/R07", cfg, gt) for _ in range(2))
         got: list[list[object]] = [[], []]
-        for k in range(_BLOCK + 1000):  # crosses a block
+        for k in range(BLOCK + 1000):  # crosses a block
             if k % 7 == 3:
                 redone.set_loss("none", None)  # ends a fault that never began: the same state
             for sub, out in zip((plain, redone), got, strict=True):
@@ -311,7 +312,7 @@ def test_placement_error_norm_has_the_distribution_of_three_noise_draws(cache: P
     """Without insertion the error's norm is drawn from 2 numbers (the noise along the systematic error,
     and s^2 chi-square(2) across it); its distribution must be that of |systematic + N(0, s^2 I3)|, the
     3-draw form, at every target (two-sample Kolmogorov-Smirnov against a direct Monte Carlo)."""
-    from factory.cells.robotics import RobotSubsim
+    from factory.cells.robotics.subsim import RobotSubsim
 
     rep_mm = 1.0  # as large as the systematic error (about 1.3 mm, offline-nominal): both parts matter
     cfg = RobotModelConfig.model_validate(

@@ -44,9 +44,9 @@ def test_globs_match_whole_segments() -> None:
 def test_every_registered_kind_models_an_effect() -> None:
     # the five kinds of the core, each registered by the room that models it
     want = {
-        "station-breakdown": "factory.cells.failures",
-        "conveyor-stop": "factory.cells.conveyor",
-        "feeder-jam": "factory.cells.feeders",
+        "station-breakdown": "factory.cells.core.downtime",
+        "conveyor-stop": "factory.cells.stations.conveyor",
+        "feeder-jam": "factory.cells.feeding.components",
         "link-cut": "factory.network.topology",
         "computer-crash": "factory.cim.computers",
     }
