@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .cim.agent import AgentBus, AgentEnvironment, AgentError, AgentSession, EffectRecorder
+from .cim.cell import CellControllerConfig
 from .cim.computers import CimContext, Computer, ComputerConfig
 from .cim.remote import AgentLink, AgentLost, RemoteComputer, WindowedEnvironment
 from .faults.registry import FAULT_KINDS
@@ -44,7 +45,7 @@ _NAME = re.compile(r"^[A-Za-z0-9_-]+$")
 def check_agents(scn: Scenario, agents: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
     """``agents`` (agent name -> cell controller names) checked against ``scn``; raises
     ``ValueError`` with one line naming what is wrong."""
-    kinds = {c.name: str(getattr(c, "kind", "")) for c in scn.computers}
+    kinds = {c.name: c.kind for c in scn.computers}
     owner: dict[str, str] = {}
     plan: dict[str, list[str]] = {}
     for agent, names in agents.items():
@@ -75,7 +76,7 @@ def window_of(scn: Scenario, agents: Mapping[str, Sequence[str]]) -> float:
     for comp in scn.computers:
         if comp.name not in names:
             continue
-        width = min(width, float(getattr(comp, "io_latency", 0.0)))
+        width = min(width, comp.io_latency if isinstance(comp, CellControllerConfig) else 0.0)
         area = comp.area
         link = scn.network.areas[area].lan if area is not None else scn.network.backbone
         width = min(width, float(link.latency))

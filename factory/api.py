@@ -567,7 +567,7 @@ def economics_kpis(cfg: EconomicsConfig, kpis: dict[str, Any], span_s: float) ->
 
 def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
     """What the model is made of (summary.json ``model``)."""
-    kinds = [getattr(cfg, "kind", "") for _, _, cfg in scn.nodes()]
+    kinds = [cfg.kind for _, _, cfg in scn.nodes()]
     product = scn.product
     parts = max((product.parts_per_unit(v) for v in product.variants()), default=0) if product else None
     return {

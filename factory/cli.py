@@ -311,7 +311,7 @@ def _validate(args: argparse.Namespace) -> int:
     scn = load(args.scenario, args.overrides)
     kinds: dict[str, int] = {}
     for _, _, cfg in scn.nodes():
-        k = cfg.kind  # type: ignore[attr-defined]
+        k = cfg.kind
         kinds[k] = kinds.get(k, 0) + 1
     parts = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items()))
     print(f"ok: {args.scenario}: {scn.name} ({parts}; until {format_duration(scn.meta.until)})")

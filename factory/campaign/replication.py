@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from .spec import Campaign, Condition, DesignPoint, render_value
 
 __all__ = ["FIXED_COLUMNS", "Task", "failed_row", "run_replication", "task_for", "worker_init"]
@@ -107,8 +109,8 @@ def failed_row(task: Task, error: str, attempts: int, wall_s: float = math.nan) 
 
 
 def _scalar(value: Any) -> Any:
-    if hasattr(value, "item") and not isinstance(value, str | bytes):
-        value = value.item()  # numpy scalars
+    if isinstance(value, np.generic):
+        value = value.item()
     return value if isinstance(value, bool | int | float | str) else None
 
 

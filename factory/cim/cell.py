@@ -46,8 +46,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
-from ..cells.core.control import Recipe
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice, Recipe
 from ..cells.core.server import Server
 from ..cells.feeding.components import Feeder
 from ..cells.robotics.placer import Placer
@@ -181,7 +180,7 @@ class CellController(Computer):
             self.send(dest, Alarm(source=self.path, severity="warning", code=code, text=path, t_s=self.sim.now))
         self.alarmed = now
 
-    def _op_of(self, device: EquipmentNode) -> str | None:
+    def _op_of(self, device: ControlledDevice) -> str | None:
         if self.ctx.product is None:
             return None
         step = self.ctx.product.step_of(device.name)
@@ -248,11 +247,11 @@ class CellController(Computer):
                 self.send(self.config.material, self._material_request(feeder))
 
     # -- the devices' side (local I/O) ---------------------------------------
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> Recipe | simpy.Event:
         wo = part.attrs.get("work_order") if part.attrs else None
         return self.authorize_order(device, server, None if wo is None else str(wo))
 
-    def authorize_order(self, device: EquipmentNode, server: Server, wo: str | None) -> Recipe | simpy.Event:
+    def authorize_order(self, device: ControlledDevice, server: Server, wo: str | None) -> Recipe | simpy.Event:
         """:meth:`authorize` for a unit of work order ``wo`` (None: a unit without one)."""
         op = self._ops.get(device.name)
         if op is None or wo is None:
@@ -264,7 +263,9 @@ class CellController(Computer):
                 return self._recipe(device, server, op, order, program)
         return self.sim.process(self._prepare(device, server, op, wo))
 
-    def _prepare(self, device: EquipmentNode, server: Server, op: str, wo: str) -> Generator[simpy.Event, Any, Recipe]:
+    def _prepare(
+        self, device: ControlledDevice, server: Server, op: str, wo: str
+    ) -> Generator[simpy.Event, Any, Recipe]:
         while wo not in self.orders:
             ev = self.waiting.get(wo)
             if ev is None:
@@ -278,7 +279,7 @@ class CellController(Computer):
                 yield ev2
         return self._recipe(device, server, op, order, program)
 
-    def _recipe(self, device: EquipmentNode, server: Server, op: str, order: _Order, program: str) -> Recipe:
+    def _recipe(self, device: ControlledDevice, server: Server, op: str, order: _Order, program: str) -> Recipe:
         prog = self.ctx.machine_files.program(device.name, program)
         changeover = 0.0 if self.loaded.get(server.path) == program else prog.load
         self.loaded[server.path] = program
@@ -301,16 +302,15 @@ class CellController(Computer):
             )
             self.send(self.config.reports_to, start)
 
-    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+    def completed(self, device: ControlledDevice, server: Server, part: Part, ok: bool) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is None or self._ops.get(device.name) is None:
             return
-        consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
-        used = list(consumed.get(server.index, [])) if consumed is not None else []
+        used = list(device.last_consumed.get(server.index, ()))  # placement robots, the AS/RS
         self.completed_order(device, str(wo), ok, used)
 
     def completed_order(
-        self, device: EquipmentNode, wo: str, ok: bool, consumed: list[tuple[str, str, int, int]]
+        self, device: ControlledDevice, wo: str, ok: bool, consumed: list[tuple[str, str, int, int]]
     ) -> None:
         """:meth:`completed` for a unit of work order ``wo``; ``consumed``: (part number, lot,
         units, defective) the operation used."""
@@ -327,12 +327,12 @@ class CellController(Computer):
         if order.done_ops >= cell_ops or not ok:
             self._unit_done(order, ok)
 
-    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+    def scrapped(self, device: ControlledDevice, part: Part, reason: str) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is not None:
             self.scrapped_order(device, str(wo), reason)
 
-    def scrapped_order(self, device: EquipmentNode, wo: str, reason: str) -> None:
+    def scrapped_order(self, device: ControlledDevice, wo: str, reason: str) -> None:
         """:meth:`scrapped` for a unit of work order ``wo``."""
         order = self.orders.get(wo)
         if order is not None:
@@ -390,7 +390,7 @@ class CellController(Computer):
     # -- material ------------------------------------------------------------
     def _feeder_at(self, location: str) -> Feeder | None:
         for device in self.devices:
-            for feeder in getattr(device, "feeders", {}).values():
+            for feeder in device.feeders.values():
                 if feeder.path == location:
                     return feeder
         return None
@@ -400,7 +400,7 @@ class CellController(Computer):
             source=self.path, part_number=feeder.part, quantity=feeder.capacity, location=feeder.path
         )
 
-    def request_material(self, device: EquipmentNode, feeder: Feeder) -> simpy.Event:
+    def request_material(self, device: ControlledDevice, feeder: Feeder) -> simpy.Event:
         """A feeder of ``device`` runs low: ask the material computer (or refill locally)."""
         ev = self.sim.event()
         if self.config.material is None:

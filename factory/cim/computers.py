@@ -64,6 +64,7 @@ class ComputerConfig(Config):
     """Fields every computer has."""
 
     name: Name = Field(description="Unique name; the computer's path is `cim/<name>`.")
+    kind: str = Field("", description="The computer's role (each kind's table fixes it).")
     area: Name | None = Field(
         None, description="Network area it is attached to (`[network.areas.<name>]`); none = backbone."
     )

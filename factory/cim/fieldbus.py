@@ -37,8 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import simpy
 
-from ..cells.core.control import DeviceController, Recipe
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice, DeviceController, Recipe
 from ..network.bus import Bus
 from ..sim.simulation import Simulation
 from .io import DeviceIo, DeviceStatus
@@ -105,7 +104,7 @@ class Fieldbus:
         sim: Simulation,
         bus: Bus,
         path: str,
-        devices: Sequence[EquipmentNode],
+        devices: Sequence[ControlledDevice],
         latency_s: float,
         controller: Callable[[str, int, IoMessage], None] | None = None,
     ) -> None:
@@ -153,7 +152,7 @@ def fieldbus_of(
     sim: Simulation,
     bus: Bus,
     path: str,
-    devices: Sequence[EquipmentNode],
+    devices: Sequence[ControlledDevice],
     latency_s: float,
     controller: Callable[[str, int, IoMessage], None] | None = None,
 ) -> Fieldbus:
@@ -167,7 +166,7 @@ def fieldbus_of(
 class DeviceSide(DeviceController):
     """The devices' end of a :class:`Fieldbus`: what they ask goes up, what comes down is done."""
 
-    def __init__(self, fieldbus: Fieldbus, devices: Sequence[EquipmentNode]) -> None:
+    def __init__(self, fieldbus: Fieldbus, devices: Sequence[ControlledDevice]) -> None:
         self.fieldbus = fieldbus
         self.sim = fieldbus.sim
         #: The devices' I/O, done here when the controller's commands arrive.
@@ -184,26 +183,25 @@ class DeviceSide(DeviceController):
         self.fieldbus.send(UP, message)
         return ev
 
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> simpy.Event:
         wo = part.attrs.get("work_order") if part.attrs else None
         return self._ask(
             {"op": "authorize", "device": device.name, "server": server.index, "wo": None if wo is None else str(wo)}
         )
 
-    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+    def completed(self, device: ControlledDevice, server: Server, part: Part, ok: bool) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is None:
             return
-        consumed = getattr(device, "last_consumed", None)  # placement robots, the AS/RS
-        used = [list(c) for c in consumed.get(server.index, [])] if consumed is not None else []
+        used = [list(c) for c in device.last_consumed.get(server.index, ())]  # placement robots, the AS/RS
         self.fieldbus.send(UP, {"op": "completed", "device": device.name, "wo": str(wo), "ok": ok, "consumed": used})
 
-    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+    def scrapped(self, device: ControlledDevice, part: Part, reason: str) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is not None:
             self.fieldbus.send(UP, {"op": "scrapped", "device": device.name, "wo": str(wo), "reason": reason})
 
-    def request_material(self, device: EquipmentNode, feeder: Feeder) -> simpy.Event:
+    def request_material(self, device: ControlledDevice, feeder: Feeder) -> simpy.Event:
         return self._ask({"op": "material", "device": device.name, "feeder": feeder.path})
 
     def receive(self, message: IoMessage) -> None:
@@ -240,7 +238,7 @@ class FieldbusIo(DeviceIo):
             ``send(DOWN, ...)``, or an effect in an agent process).
     """
 
-    def __init__(self, controller: Any, devices: Sequence[EquipmentNode], down: Callable[[IoMessage], None]) -> None:
+    def __init__(self, controller: Any, devices: Sequence[ControlledDevice], down: Callable[[IoMessage], None]) -> None:
         super().__init__(devices)
         self.controller = controller
         self.down = down
@@ -292,8 +290,7 @@ class FieldbusIo(DeviceIo):
         elif op == "scrapped":
             ctl.scrapped_order(device, str(message["wo"]), str(message["reason"]))
         elif op == "material":
-            feeders = getattr(device, "feeders", {}).values()
-            feeder = next(f for f in feeders if f.path == message["feeder"])
+            feeder = next(f for f in device.feeders.values() if f.path == message["feeder"])
             self._reply(message["ref"], ctl.request_material(device, feeder), lambda _: {}, op="refilled")
         else:
             raise ValueError(f"{ctl.path}: unknown fieldbus message {op!r}")

@@ -25,8 +25,7 @@ from typing import Literal
 import simpy
 from pydantic import Field
 
-from ..cells.core.control import Recipe
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice, Recipe
 from ..cells.core.server import Server
 from ..config import Name
 from ..network.bus import Delivery
@@ -74,7 +73,7 @@ class HostComputer(Computer):
     def __init__(self, sim: Simulation, config: HostConfig, ctx: CimContext) -> None:
         super().__init__(sim, config, ctx)
         self.known: dict[str, str] = {}  # part ref -> identified type
-        self.waiting: dict[str, tuple[simpy.Event, EquipmentNode, Server]] = {}
+        self.waiting: dict[str, tuple[simpy.Event, ControlledDevice, Server]] = {}
         self.loaded: dict[str, str] = {}  # server path -> program
         self._pickers = set(config.pickers)
         self.n_identified = 0
@@ -93,7 +92,7 @@ class HostComputer(Computer):
         if isinstance(msg, QualityResult) and msg.test == "recognition" and msg.passed:
             self._identified(msg.work_order_id, msg.result)
 
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> Recipe | simpy.Event:
         if device.name not in self._pickers:
             return Recipe()
         ref = part_ref(part)
@@ -103,13 +102,13 @@ class HostComputer(Computer):
         self.waiting[ref] = (done, device, server)
         return done
 
-    def _recipe(self, device: EquipmentNode, server: Server, ptype: str) -> Recipe:
+    def _recipe(self, device: ControlledDevice, server: Server, ptype: str) -> Recipe:
         program = self.ctx.machine_files.for_part(device.name, ptype)
         changeover = 0.0 if self.loaded.get(server.path) == program.program else program.load
         self.loaded[server.path] = program.program
         return Recipe(program.program, changeover)
 
-    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+    def completed(self, device: ControlledDevice, server: Server, part: Part, ok: bool) -> None:
         # The identification station: the operator keyed the part in at the host.
         if ok and device.name not in self._pickers:
             self._identified(part_ref(part), part.type)
@@ -135,7 +134,7 @@ class VisionComputer(Computer):
     config_type = VisionComputerConfig
     config: VisionComputerConfig
 
-    def inspected(self, device: EquipmentNode, part: Part, outcome: str) -> None:
+    def inspected(self, device: ControlledDevice, part: Part, outcome: str) -> None:
         recognised = outcome != "unrecognised"
         result = QualityResult(
             work_order_id=part_ref(part),

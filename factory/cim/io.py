@@ -16,7 +16,7 @@ from typing import Any
 
 import simpy
 
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice
 from ..cells.core.server import Stop
 from ..cells.special.asrs import Asrs
 
@@ -31,7 +31,7 @@ DeviceStatus = tuple[dict[str, int], set[tuple[str, str]]]
 class DeviceIo:
     """The local I/O to ``devices`` (the computer's, in ``controls`` order)."""
 
-    def __init__(self, devices: Sequence[EquipmentNode]) -> None:
+    def __init__(self, devices: Sequence[ControlledDevice]) -> None:
         self.devices = list(devices)
 
     def status(self) -> DeviceStatus:
@@ -44,12 +44,11 @@ class DeviceIo:
                 counts[label] = counts.get(label, 0) + 1
             if any(s.n_failed for s in device.servers):
                 alarms.add(("device-down", device.path))
-            for feeder in getattr(device, "feeders", {}).values():
+            for feeder in device.feeders.values():
                 if feeder.jams:
                     alarms.add(("feeder-jam", feeder.path))
-            motion = getattr(device, "motion", None)
-            if motion is not None:  # the robot's control computer, read through the local I/O
-                alarms.update(motion.alarms())
+            if device.motion is not None:  # the robot's control computer, read through the local I/O
+                alarms.update(device.motion.alarms())
         return counts, alarms
 
     def read(self) -> Generator[simpy.Event, Any, DeviceStatus]:

@@ -29,14 +29,14 @@ from typing import Any
 
 import simpy
 
-from ..cells.core.control import Recipe
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice, Recipe
 from ..cells.core.server import Server
 from ..network.bus import Bus, Delivery, Header
 from ..network.messages import decode
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .agent import PROTOCOL, AgentError, Channel, recipe_from_json
+from .cell import CellControllerConfig
 from .computers import CimContext, Computer, ComputerConfig
 from .fieldbus import DOWN, Fieldbus, IoMessage, fieldbus_of
 from .io import DeviceIo
@@ -361,7 +361,7 @@ class RemoteComputer(Computer):
         self.ctx = ctx
         self.name = config.name
         self.path = f"cim/{config.name}"
-        self.kind = getattr(config, "kind", "cell")  # type: ignore[misc]
+        self.kind = config.kind or "cell"  # type: ignore[misc]
         self.link = link
         self.up = True
         self.n_crashes = 0
@@ -375,7 +375,7 @@ class RemoteComputer(Computer):
         self.devices = self._claim_devices(ctx)
         #: Its fieldbus (``io_latency > 0``: the devices' side is here, the controller's in the agent).
         self.fieldbus: Fieldbus | None = None
-        latency = float(getattr(config, "io_latency", 0.0))
+        latency = config.io_latency if isinstance(config, CellControllerConfig) else 0.0
         if latency > 0:
             self.fieldbus = fieldbus_of(sim, ctx.bus, self.path, self.devices, latency, self._io_in)
             #: The devices' I/O in the kernel.
@@ -424,7 +424,7 @@ class RemoteComputer(Computer):
         self._call({"op": "start"})
 
     # -- the devices' side (local I/O) ---------------------------------------------
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> Recipe | simpy.Event:
         wo = part.attrs.get("work_order") if part.attrs else None
         if not self.link.alive:
             return Relay(self.sim.env)  # never ready: the controller is gone
@@ -436,21 +436,20 @@ class RemoteComputer(Computer):
         answer = self.link.answer(ret)
         return answer if answer is not None else Recipe()
 
-    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+    def completed(self, device: ControlledDevice, server: Server, part: Part, ok: bool) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is None or not self.link.alive:
             return
-        consumed = getattr(device, "last_consumed", None)
-        used = [list(c) for c in consumed.get(server.index, [])] if consumed is not None else []
+        used = [list(c) for c in device.last_consumed.get(server.index, ())]
         self._call({"op": "completed", "device": device.name, "wo": str(wo), "ok": ok, "consumed": used})
 
-    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+    def scrapped(self, device: ControlledDevice, part: Part, reason: str) -> None:
         wo = part.attrs.get("work_order") if part.attrs else None
         if wo is None or not self.link.alive:
             return
         self._call({"op": "scrapped", "device": device.name, "wo": str(wo), "reason": reason})
 
-    def request_material(self, device: EquipmentNode, feeder: Any) -> simpy.Event | None:
+    def request_material(self, device: ControlledDevice, feeder: Any) -> simpy.Event | None:
         if not self.link.alive:
             return Relay(self.sim.env)
         ret = self._call({"op": "material", "device": device.name, "feeder": feeder.path})

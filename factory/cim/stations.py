@@ -19,8 +19,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
-from ..cells.core.control import Recipe
-from ..cells.core.node import EquipmentNode
+from ..cells.core.control import ControlledDevice, Recipe
 from ..cells.core.server import Server
 from ..cells.special.pretest import Pretest
 from ..config import Name, PositiveSeconds
@@ -57,7 +56,7 @@ class InspectComputer(Computer):
         self.loaded: dict[str, str] = {}
         self.n_results = 0
 
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> Recipe | simpy.Event:
         step = self.product.step_of(device.name)
         variant = part.attrs.get("variant") if part.attrs else None
         if step is None or variant is None:
@@ -68,7 +67,7 @@ class InspectComputer(Computer):
         self.loaded[server.path] = program
         return Recipe(program, changeover, (), str(part.attrs.get("work_order", "")) if part.attrs else "")
 
-    def inspected(self, device: EquipmentNode, part: Part, outcome: str) -> None:
+    def inspected(self, device: ControlledDevice, part: Part, outcome: str) -> None:
         step = self.product.step_of(device.name)
         wo = str(part.attrs.get("work_order", "")) if part.attrs else ""
         result = QualityResult(

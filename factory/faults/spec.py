@@ -29,7 +29,7 @@ import fnmatch
 import math
 from typing import Any
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..config import Config, Dist, Name, PositiveCount, Seconds, config_error
 from .registry import FAULT_KINDS, kind_names
@@ -103,18 +103,15 @@ class FaultSpec(Config):
         model = FAULT_KINDS[self.kind].params_model
         try:
             model.model_validate(self.params)
-        except Exception as exc:  # pydantic ValidationError: report its first problem
-            errors = getattr(exc, "errors", None)
-            if callable(errors):
-                first = errors()[0]
-                parts = [str(p) for p in first.get("loc", ())]
-                ctx = first.get("ctx") or {}
-                sub = ctx.get("sub") or ctx.get("key")
-                if sub:
-                    parts.append(str(sub))
-                loc = ".".join(parts)
-                raise config_error(f"{first.get('msg', exc)}", sub=f"params.{loc}" if loc else "params") from None
-            raise
+        except ValidationError as exc:  # report its first problem
+            first = exc.errors()[0]
+            parts = [str(p) for p in first.get("loc", ())]
+            ctx = first.get("ctx") or {}
+            sub = ctx.get("sub") or ctx.get("key")
+            if sub:
+                parts.append(str(sub))
+            loc = ".".join(parts)
+            raise config_error(f"{first.get('msg', exc)}", sub=f"params.{loc}" if loc else "params") from None
         return self
 
     @property

@@ -121,7 +121,7 @@ def build(
     nodes: dict[str, Node] = {}
     ppm = {b.part_number: b.supplier_ppm for b in scenario.product.bom} if scenario.product is not None else {}
     for section, _, cfg in scenario.nodes():
-        cls = NODE_KINDS[(section, cfg.kind)]  # type: ignore[attr-defined]
+        cls = NODE_KINDS[(section, cfg.kind)]
         nodes[cfg.name] = cls(sim, _with_supplier_quality(cfg, ppm), ctx)
     for node in nodes.values():
         node.connect(nodes)
@@ -141,7 +141,7 @@ def build(
             if make is not None:
                 make(sim, ccfg, cim)
             else:
-                COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)  # type: ignore[attr-defined]
+                COMPUTER_KINDS[ccfg.kind](sim, ccfg, cim)
         model.computers = cim.computers
         if scenario.urpp is not None:
             ucfg = scenario.urpp

@@ -29,7 +29,7 @@ import itertools
 import math
 from typing import Any
 
-from ..cells.core.node import NodeConfig
+from ..cells.core.node import DowntimeConfig, EquipmentConfig, NodeConfig
 from ..cim.product import Product
 from .schema import Scenario
 
@@ -48,7 +48,7 @@ def variant_mix(product: Product) -> dict[str, float]:
 
 def _availability(cfg: NodeConfig) -> float:
     a = 1.0
-    for mode in getattr(cfg, "failures", []) or []:
+    for mode in cfg.failures if isinstance(cfg, DowntimeConfig) else ():
         a *= mode.ttf.mean / (mode.ttf.mean + mode.ttr.mean)
     return a
 
@@ -76,10 +76,10 @@ def capacity_table(scn: Scenario) -> list[dict[str, Any]]:
     mix = variant_mix(product) if product is not None else {}
     rows = []
     for _, _, cfg in scn.nodes():
-        kind = getattr(cfg, "kind", "")
+        kind = cfg.kind
         if kind in _OFF_FLOW:
             continue
-        servers = getattr(cfg, "servers", 1)
+        servers = cfg.servers if isinstance(cfg, EquipmentConfig) else 1
         per_unit: float
         if kind == "placer":
             step = product.step_of(cfg.name) if product is not None else None

@@ -13,15 +13,20 @@ from typing import Any, cast
 
 import networkx as nx
 
+from ..cells.core.motion import MotionConfig
 from ..cells.core.node import NODE_KINDS, EquipmentNode, NodeConfig
 from ..cells.core.routing import RouteSpec
 from ..cells.feeding.components import FeederConfig
+from ..cells.robotics.placer import PlacerConfig
+from ..cells.robotics.robot import RobotConfig
+from ..cells.stations.assembly import AssemblyConfig
 from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
 from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration
 from ..urpp.config import UrppConfig
 from ..urpp.topology import build_esdn
 from .schema import Scenario
+from .urpp import UrppScenarioConfig
 
 __all__ = ["Problem", "check", "check_faults", "fault_targets", "urpp_targets"]
 
@@ -111,7 +116,11 @@ def _check_names(scn: Scenario) -> Iterator[Problem]:
 
 def _check_references(scn: Scenario) -> Iterator[Problem]:
     tables: dict[str, dict[str, Any]] = {"crew": scn.crews, "calendar": scn.calendars, "operators": scn.operators}
-    feeders = {(cfg.name, f.part): f for _, _, cfg in _nodes(scn) for f in getattr(cfg, "feeders", []) or []}
+    feeders = {
+        (cfg.name, f.part): f
+        for _, _, cfg in _nodes(scn)
+        for f in (cfg.feeders if isinstance(cfg, PlacerConfig) else ())
+    }
     headers = {
         "crew": "[crews.<name>]",
         "calendar": "[calendars.<name>]",
@@ -188,7 +197,7 @@ def _check_routes(scn: Scenario) -> Iterator[Problem]:
                         f"unknown node {target!r} (expected a source, station or sink name)",
                     )
                 elif not node.takes_parts():
-                    kind = getattr(node, "kind", "node")
+                    kind = node.kind or "node"
                     yield Problem(
                         section,
                         i,
@@ -303,7 +312,7 @@ def _check_types(scn: Scenario) -> Iterator[Problem]:
                     )
     for name, (section, i, cfg) in nodes.items():
         accepted = cfg.accepted_types()
-        bom = getattr(cfg, "bom", None)
+        bom = cfg.bom if isinstance(cfg, AssemblyConfig) else None
         if accepted is not None and bom is not None:
             for ptype in bom:
                 if ptype not in arriving[name]:
@@ -313,7 +322,7 @@ def _check_types(scn: Scenario) -> Iterator[Problem]:
                         ("bom", ptype),
                         f"no {ptype!r} parts ever reach {name!r} (expected a route that brings them)",
                     )
-        for k, pick in enumerate(getattr(cfg, "picks", []) or []):
+        for k, pick in enumerate(cfg.picks if isinstance(cfg, RobotConfig) else ()):
             store = pick.from_ or name
             if pick.part not in arriving.get(store, set()):
                 yield Problem(
@@ -354,7 +363,7 @@ def _check_computers(scn: Scenario) -> Iterator[Problem]:
                 found = nodes.get(name)
                 if found is None:
                     yield Problem("computers", i, key, f"unknown device {name!r} (expected a station name)")
-                elif not NODE_KINDS[found[0], getattr(found[1], "kind", "")].equipment:
+                elif not NODE_KINDS[found[0], found[1].kind].equipment:
                     yield Problem("computers", i, key, f"{name!r} has no servers to command (expected a station)")
                 elif name in controlled:
                     yield Problem("computers", i, key, f"{name!r} is already controlled by {controlled[name]!r}")
@@ -376,7 +385,7 @@ def _check_controlled(scn: Scenario) -> Iterator[Problem]:
     controlled = {d for c in scn.computers for d in c.controls}
     for section, i, cfg in _nodes(scn):
         if cfg.needs_controller() and cfg.name not in controlled:
-            kind = getattr(cfg, "kind", "node")
+            kind = cfg.kind or "node"
             msg = f"a {kind} works only when a computer commands it (expected a [[computers]] table that controls it)"
             yield Problem(section, i, ("name",), msg)
 
@@ -427,11 +436,11 @@ def fault_targets(scn: Scenario) -> dict[str, set[str]]:
     """The paths a fault may hit in the model of ``scn``, by target class."""
     out: dict[str, set[str]] = {c: set() for c in TARGET_CLASSES}
     for section, _, cfg in scn.nodes():
-        cls = NODE_KINDS.get((section, cfg.kind))  # type: ignore[attr-defined]
+        cls = NODE_KINDS.get((section, cfg.kind))
         path = f"cells/{cfg.name}"
         if cls is not None and issubclass(cls, EquipmentNode):
             out["station"].add(path)
-        if cfg.kind == "conveyor":  # type: ignore[attr-defined]
+        if cfg.kind == "conveyor":
             out["conveyor"].add(path)
         for name in type(cfg).model_fields:
             value = getattr(cfg, name)
@@ -455,7 +464,7 @@ def urpp_targets(cfg: UrppConfig) -> set[str]:
     station = cfg.n_ports - 1 if cfg.station_port is None else cfg.station_port
     paths |= {f"urpp/node/{i}" for i in range(cfg.n_ports) if i != station}
     paths |= {f"urpp/version/{t.name}/{v}" for t in cfg.tasks for v in range(cfg.versions)}
-    for host in getattr(cfg, "hosts", ()):
+    for host in cfg.hosts if isinstance(cfg, UrppScenarioConfig) else ():
         paths |= {f"urpp/host/{host}/node/{i}" for i in range(cfg.versions)}
     return paths
 
@@ -514,7 +523,7 @@ def _check_urpp_hosts(scn: Scenario) -> Iterator[Problem]:
 def _check_motion_controllers(scn: Scenario) -> Iterator[Problem]:
     """A station whose motions a URPP computes needs the scenario's `[urpp]` table."""
     for section, i, cfg in scn.nodes():
-        name = getattr(cfg, "controller", "local")
+        name = cfg.controller if isinstance(cfg, MotionConfig) else "local"
         if name == "urpp" and scn.urpp is None:
             yield Problem(section, i, ("controller",), "no [urpp] table in this scenario (expected one, or local)")
         elif name not in ("local", "urpp"):

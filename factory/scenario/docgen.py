@@ -104,7 +104,8 @@ def _describe(annotation: Any, meta: list[Any] | None = None) -> tuple[str, str]
         return f"table {kt} = {vt}", vu
     if isinstance(annotation, type):
         if issubclass(annotation, BaseModel):
-            return f"table ({getattr(annotation, 'doc_title', annotation.__name__)})", ""
+            title = annotation.doc_title if issubclass(annotation, Config) else annotation.__name__
+            return f"table ({title})", ""
         if issubclass(annotation, bool):
             return "true or false", ""
         if issubclass(annotation, int):

@@ -80,7 +80,7 @@ def _kind_of(default: str) -> Any:
         if isinstance(value, dict):
             kind = value.get("kind", default)
             return kind if isinstance(kind, str) else repr(kind)
-        return getattr(value, "kind", default)
+        return value.kind if isinstance(value, NodeConfig | ComputerConfig) else default
 
     return pick
 

@@ -8,7 +8,7 @@ calendars (:mod:`.downtime`) —, how a controller commands its devices
 (:mod:`.motion`).
 """
 
-from .control import DeviceController, Recipe, begin_operation
+from .control import Consumption, ControlledDevice, DeviceController, Recipe, begin_operation
 from .downtime import (
     BreakdownParams,
     CalendarConfig,
@@ -40,6 +40,8 @@ __all__ = [
     "BreakdownParams",
     "BuildContext",
     "CalendarConfig",
+    "Consumption",
+    "ControlledDevice",
     "CrewConfig",
     "DeviceController",
     "DowntimeConfig",

@@ -12,6 +12,10 @@ device reports it (``completed``); inspection stations report their outcome
 running low asks for material (``request_material``). A station without a
 controller works on its own.
 
+What a controller may read of a device is :class:`ControlledDevice` (every
+equipment node is one): its servers and their states, the component feeders it
+draws from, what its last operation consumed, and its motion controller.
+
 ``cells`` defines this protocol and knows nothing of the bus: ``cim``
 implements it.
 """
@@ -20,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Generator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import simpy
 
@@ -29,10 +33,39 @@ from ...sim.states import State
 
 if TYPE_CHECKING:
     from ..feeding.components import Feeder
-    from .node import EquipmentNode
+    from .motion import MotionController
     from .server import Server
 
-__all__ = ["DeviceController", "Recipe", "begin_operation"]
+__all__ = ["Consumption", "ControlledDevice", "DeviceController", "Recipe", "begin_operation"]
+
+#: What an operation consumed of one lot: (part number, lot, units, defective units).
+Consumption = tuple[str, str, int, int]
+
+
+class ControlledDevice(Protocol):
+    """What a controller reads of a device it commands, through the cell's local I/O.
+
+    Every :class:`~factory.cells.core.node.EquipmentNode` is one; the defaults (no
+    feeders, nothing consumed, no motion controller) hold for devices without them.
+
+    Attributes:
+        name: the device's name; ``path``: ``cells/<name>``.
+        servers: its servers (their states, failures and stops).
+        controller: the controller that commands it, if any.
+        feeders: the component feeders it draws from, by part number (placement
+            robots, pretest stations, the AS/RS's pallet bases).
+        last_consumed: per server index, what its last operation consumed.
+        motion: the control computer that computes its robot's motions (None: the
+            robot's own controller, or not a robot).
+    """
+
+    name: str
+    path: str
+    servers: list[Server]
+    controller: DeviceController | None
+    feeders: dict[str, Feeder]
+    last_consumed: dict[int, list[Consumption]]
+    motion: MotionController | None
 
 
 @dataclass(frozen=True)
@@ -56,26 +89,26 @@ class Recipe:
 class DeviceController:
     """The controller side of the local I/O. The defaults let devices work on their own."""
 
-    def authorize(self, device: EquipmentNode, server: Server, part: Part) -> Recipe | simpy.Event:
+    def authorize(self, device: ControlledDevice, server: Server, part: Part) -> Recipe | simpy.Event:
         """The recipe for ``part`` on ``server``, or an event that fires with it."""
         return Recipe()
 
-    def completed(self, device: EquipmentNode, server: Server, part: Part, ok: bool) -> None:
+    def completed(self, device: ControlledDevice, server: Server, part: Part, ok: bool) -> None:
         """``server`` finished (``ok``) or lost (scrapped) its operation on ``part``."""
 
-    def inspected(self, device: EquipmentNode, part: Part, outcome: str) -> None:
+    def inspected(self, device: ControlledDevice, part: Part, outcome: str) -> None:
         """An inspection station judged ``part``: ``passed``, ``unrecognised``, ``detected``, ..."""
 
-    def scrapped(self, device: EquipmentNode, part: Part, reason: str) -> None:
+    def scrapped(self, device: ControlledDevice, part: Part, reason: str) -> None:
         """``device`` scrapped ``part`` (``reason``: ``not repairable``, ``failure:...``, ...)."""
 
-    def request_material(self, device: EquipmentNode, feeder: Feeder) -> simpy.Event | None:
+    def request_material(self, device: ControlledDevice, feeder: Feeder) -> simpy.Event | None:
         """A feeder of ``device`` ran low: an event that fires when the refill is in, or
         ``None`` to let the feeder refill itself (after its ``refill`` time)."""
         return None
 
 
-def begin_operation(device: EquipmentNode, server: Server, part: Part) -> Generator[simpy.Event, Any, Recipe | None]:
+def begin_operation(device: ControlledDevice, server: Server, part: Part) -> Generator[simpy.Event, Any, Recipe | None]:
     """Ask ``device``'s controller for the recipe, wait for it, load the program.
 
     Returns ``None`` for a device without a controller.

@@ -333,7 +333,9 @@ class StationBreakdown(FaultKind):
     params_model = BreakdownParams
 
     def accepts(self, entity: Any) -> bool:
-        return bool(getattr(entity, "servers", None)) and all(isinstance(s, Server) for s in entity.servers)
+        from .node import EquipmentNode  # the node module builds on this one
+
+        return isinstance(entity, EquipmentNode) and bool(entity.servers)
 
     def inject(self, ctx: FaultContext, entity: Any, duration_s: float, params: Config) -> Injected:
         assert isinstance(params, BreakdownParams)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 from pydantic import Field, field_validator
 
@@ -20,7 +20,7 @@ from ...config import Config, Count, Dist, Name, PositiveCount, Probability, con
 from ...sim.part import Part
 from ...sim.simulation import Simulation
 from ...sim.states import STATE_NAMES
-from .control import DeviceController
+from .control import Consumption, DeviceController
 from .downtime import (
     CalendarConfig,
     FailureModeConfig,
@@ -30,9 +30,13 @@ from .downtime import (
     start_failure_modes,
     start_maintenance,
 )
-from .queues import Inlet, Queue
+from .queues import Inlet, Queue, TypedQueue
 from .routing import Route, Router, RouteSpec, make_router
 from .server import Server
+
+if TYPE_CHECKING:
+    from ..feeding.components import Feeder
+    from .motion import MotionController
 
 __all__ = [
     "NODE_KINDS",
@@ -57,6 +61,7 @@ class NodeConfig(Config):
     """
 
     name: Name = Field(description="Unique name; the node's path is `cells/<name>`.")
+    kind: str = Field("", description="The node kind (each kind's table fixes it).")
 
     def route_specs(self) -> dict[str, RouteSpec]:
         """Outgoing routes by their key (``to``, ``reject_to``)."""
@@ -180,6 +185,8 @@ class Node:
         self.name = config.name
         self.path = f"cells/{config.name}"
         self.inlet: Inlet | None = None
+        #: The queue robots pick from (buffers, magazines and feeders without ``to``), else None.
+        self.pick_queue: Queue | TypedQueue | None = None
         self.router: Router | None = None
         self.servers: list[Server] = []
         self.n_out = 0
@@ -206,13 +213,8 @@ class Node:
     # -- statistics ----------------------------------------------------------
     def queue_stats(self) -> tuple[float, float, int]:
         """(time-weighted queue area in part-seconds, wait sum s, waits)."""
-        inlet = self.inlet
-        if isinstance(inlet, Queue):
-            return inlet.length.area, inlet.wait_sum, inlet.wait_n
-        area = getattr(inlet, "queue_area", None)
-        if callable(area):
-            return area(), inlet.wait_sum, inlet.wait_n  # type: ignore[union-attr]
-        return math.nan, math.nan, 0
+        stats = self.inlet.queue_stats() if self.inlet is not None else None
+        return stats if stats is not None else (math.nan, math.nan, 0)
 
     def raw_stats(self) -> dict[str, Any]:
         """Raw accumulations since the warm-up, for ``reports.station_table``."""
@@ -226,7 +228,7 @@ class Node:
             "queue_area": area,
             "wait_sum_s": wait_sum,
             "waits": wait_n,
-            "parts_in": getattr(self.inlet, "n_in", 0) if self.inlet is not None else 0,
+            "parts_in": self.inlet.parts_in() if self.inlet is not None else 0,
             "parts_out": self.n_out,
             "parts_scrapped": self.n_scrapped,
         }
@@ -240,13 +242,13 @@ class Node:
         self.n_scrapped = 0
         for s in self.servers:
             s.tracker.reset(now)
-        if self.inlet is not None and hasattr(self.inlet, "reset"):
+        if self.inlet is not None:
             self.inlet.reset(now)
 
     def close(self, now: float) -> None:
         for s in self.servers:
             s.tracker.close(now)
-        if self.inlet is not None and hasattr(self.inlet, "close"):
+        if self.inlet is not None:
             self.inlet.close(now)
 
 
@@ -267,14 +269,23 @@ class EquipmentNode(Node):
         n_servers: int | None = None,
     ) -> None:
         super().__init__(sim, config, ctx)
-        n = getattr(config, "servers", 1) if n_servers is None else n_servers
+        equipment = config if isinstance(config, EquipmentConfig) else None
+        n = (equipment.servers if equipment is not None else 1) if n_servers is None else n_servers
         self.servers = [self.make_server(i) for i in range(n)]
         #: The controller that commands this device (see :mod:`factory.cells.core.control`), if any.
         self.controller: DeviceController | None = None
+        #: The component feeders this device draws from, by part number (none unless it has some).
+        self.feeders: dict[str, Feeder] = {}
+        #: Per server index: what its last operation consumed (devices that consume counted material).
+        self.last_consumed: dict[int, list[Consumption]] = {}
+        #: The control computer of this device's robot motions (None: the robot's own, or no robot).
+        self.motion: MotionController | None = None
         sim.recorder.register_equipment(self.path, [s.tracker for s in self.servers])
-        rate = getattr(config, "defect_rate", 0.0)
+        rate = equipment.defect_rate if equipment is not None else 0.0
         self._quality = sim.stream(f"{self.path}/quality") if rate > 0 else None
-        setup = getattr(config, "setup", None)
+        setup = equipment.setup if equipment is not None else None
+        #: Defect opportunities an operation adds to the part (``opportunities``), for DPMO.
+        self.opportunities = equipment.opportunities if equipment is not None else 0
         self._setup = setup.sampler(sim.stream(f"{self.path}/setup")) if setup is not None else None
 
     def scrap(self, part: Part, reason: str) -> None:
@@ -308,7 +319,7 @@ class EquipmentNode(Node):
 
     def apply_quality(self, part: Part) -> None:
         """Add the operation's defect opportunities; a defect with probability ``defect_rate``."""
-        part.opportunities += getattr(self.config, "opportunities", 0)
+        part.opportunities += self.opportunities
         if self._quality is not None and self._quality.random() < self.config.defect_rate:
             part.add_defects(1)
 

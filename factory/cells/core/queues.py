@@ -60,7 +60,9 @@ class _Get(simpy.Event):
 
 
 class Inlet:
-    """What a producer sees of a node: ``try_put``, ``put``, ``cancel_put``."""
+    """What a producer sees of a node: ``try_put``, ``put``, ``cancel_put``; and what the
+    node's statistics read of it (:meth:`parts_in`, :meth:`queue_stats`, :meth:`reset`,
+    :meth:`close`; the defaults: nothing counted, nothing waits in it)."""
 
     def try_put(self, part: Part, src: str) -> bool:  # pragma: no cover - interface
         raise NotImplementedError
@@ -70,6 +72,21 @@ class Inlet:
 
     def cancel_put(self, event: simpy.Event) -> bool:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def parts_in(self) -> int:
+        """Parts accepted since the last reset."""
+        return 0
+
+    def queue_stats(self) -> tuple[float, float, int] | None:
+        """(time-weighted number waiting in it, part-seconds; seconds waited by the parts that
+        left it; how many left) since the last reset, or ``None`` if parts never wait in it."""
+        return None
+
+    def reset(self, now: float) -> None:
+        """Warm-up at ``now`` (s): statistics start over."""
+
+    def close(self, now: float) -> None:
+        """End of the run at ``now`` (s): close the time-weighted statistics."""
 
 
 class Queue(Inlet):
@@ -240,6 +257,12 @@ class Queue(Inlet):
         return True
 
     # -- statistics ----------------------------------------------------------
+    def parts_in(self) -> int:
+        return self.n_in
+
+    def queue_stats(self) -> tuple[float, float, int]:
+        return self.length.area, self.wait_sum, self.wait_n
+
     def reset(self, now: float) -> None:
         self.length.reset(now)
         self.wait_sum = 0.0
@@ -357,8 +380,14 @@ class TypedQueue(Inlet):
     def n_in(self) -> int:
         return sum(q.n_in for q in self.lanes.values())
 
+    def parts_in(self) -> int:
+        return self.n_in
+
     def queue_area(self) -> float:
         return sum(q.length.area for q in self.lanes.values())
+
+    def queue_stats(self) -> tuple[float, float, int]:
+        return self.queue_area(), self.wait_sum, self.wait_n
 
     def reset(self, now: float) -> None:
         for q in self.lanes.values():

@@ -134,7 +134,8 @@ class BowlFeeder(EquipmentNode):
     def __init__(self, sim: Simulation, config: BowlFeederConfig, ctx: BuildContext) -> None:
         super().__init__(sim, config, ctx, n_servers=1)
         self.track = Queue(sim, self.path, config.track)
-        self.pick_queue: Queue | None = self.track if config.to is None else None
+        if config.to is None:
+            self.pick_queue = self.track
         self._gate = sim.stream(f"{self.path}/orientation")
         self._pass_s = 60.0 / config.feed_rate_per_min
         hopper = config.hopper

@@ -7,16 +7,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from ..core.node import DowntimeConfig, EquipmentNode
 from .robot_model import RobotModelConfig
 from .subsim import RobotSubsim
 from .surrogate import load_or_build
-
-if TYPE_CHECKING:
-    from ..core.node import EquipmentNode
 
 __all__ = ["make_robot_subsims", "robot_stats"]
 
@@ -74,6 +72,6 @@ def make_robot_subsims(node: EquipmentNode, cfg: RobotModelConfig | None) -> lis
     rec = node.sim.recorder
     if replace_on:
         rec.watch("repair", on_repair)
-    if getattr(node.config, "maintenance", None) is not None:  # only scheduled maintenance logs it
+    if isinstance(node.config, DowntimeConfig) and node.config.maintenance is not None:  # only it logs maintenance
         rec.watch("maintenance", on_maintenance)
     return subs

@@ -10,6 +10,8 @@ from pydantic import Field
 
 from ...config import Config, Fraction
 from ...faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
+from .placer import Placer
+from .robot import Robot
 from .robot_model import NonNegReal
 
 __all__ = ["GripperWear", "GripperWearParams", "Miscalibration", "MiscalibrationParams"]
@@ -63,7 +65,7 @@ class GripperWearParams(Config):
 
 
 def _accepts(entity: Any) -> bool:
-    return bool(getattr(entity, "robot_subsims", None))
+    return isinstance(entity, Robot | Placer) and bool(entity.robot_subsims)
 
 
 @register_fault_kind

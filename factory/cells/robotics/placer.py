@@ -120,7 +120,7 @@ class Placer(EquipmentNode):
         self.motion = motion_controller_of(self, config.controller, ctx.extras)
         self._recovery = config.safe_stop_recovery
         #: Per server: (part number, lot, units, defective) placed in its last operation.
-        self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {s.index: [] for s in self.servers}
+        self.last_consumed = {s.index: [] for s in self.servers}
 
     def feeder(self, part_number: str) -> Feeder:
         """The feeder of ``part_number``."""

@@ -151,7 +151,7 @@ class Robot(EquipmentNode):
                 q: Queue = self.own.lane(pick.part)
             else:
                 src = nodes[pick.from_]
-                store = getattr(src, "pick_queue", None)
+                store = src.pick_queue
                 if isinstance(store, TypedQueue):
                     store = store.lane(pick.part)
                 if not isinstance(store, Queue):

@@ -76,7 +76,7 @@ class Asrs(EquipmentNode):
         self._load = config.load.sampler(sim.stream(f"{self.path}/load"))
         self.feeders = {config.base.part: Feeder(sim, self, config.base)} if config.base is not None else {}
         #: (part number, lot, units, defective) of the base part of the last unit, for its controller.
-        self.last_consumed: dict[int, list[tuple[str, str, int, int]]] = {0: []}
+        self.last_consumed = {0: []}
         sim.recorder.leave_hooks.append(self._left)
 
     def release(self, attrs: dict[str, Any]) -> None:

@@ -107,7 +107,7 @@ class Pretest(EquipmentNode):
     def connect(self, nodes: Mapping[str, Node]) -> None:
         super().connect(nodes)
         robot = nodes[self.config.feeds]
-        feeders: dict[str, Feeder] = getattr(robot, "feeders", {})
+        feeders = robot.feeders if isinstance(robot, EquipmentNode) else {}
         for part in self.feeders:
             target = feeders.get(part)
             if target is None or not target.config.pretested:

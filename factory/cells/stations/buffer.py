@@ -62,7 +62,8 @@ class _BufferBase(Node):
         self.queue = Queue(sim, self.path, capacity)
         self.inlet = self.queue
         #: The queue robots pick from (only a buffer without ``to``).
-        self.pick_queue: Queue | None = self.queue if getattr(config, "to", None) is None else None
+        if config.is_pick_store():
+            self.pick_queue = self.queue
 
     def start(self) -> None:
         if self.router is not None:
@@ -74,7 +75,7 @@ class _BufferBase(Node):
 
 def _picked_stats(node: Node, row: dict[str, Any]) -> dict[str, Any]:
     # A pick-from store has no mover: its parts leave when robots pick them.
-    if getattr(node, "pick_queue", None) is not None:
+    if node.pick_queue is not None:
         _, _, row["parts_out"] = node.queue_stats()
     return row
 
@@ -122,7 +123,8 @@ class Magazine(Node):
             TypedQueue(sim, self.path, slots, slots) if isinstance(slots, dict) else Queue(sim, self.path, slots)
         )
         self.inlet = self.store
-        self.pick_queue: Queue | TypedQueue | None = self.store if config.to is None else None
+        if config.to is None:
+            self.pick_queue = self.store
 
     def start(self) -> None:
         if self.router is not None:

@@ -127,6 +127,9 @@ class _BeltInlet(Inlet):
                 return True
         return False
 
+    def parts_in(self) -> int:
+        return self.n_in
+
 
 @register_node_kind
 class Conveyor(EquipmentNode):

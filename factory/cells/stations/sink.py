@@ -42,6 +42,9 @@ class _SinkInlet(Inlet):
     def cancel_put(self, event: simpy.Event) -> bool:
         return False
 
+    def parts_in(self) -> int:
+        return self.n_in
+
 
 @register_node_kind
 class Sink(Node):
