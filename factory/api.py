@@ -25,11 +25,9 @@
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
 import json
 import math
 import os
-import platform
 import shutil
 import tempfile
 import time
@@ -41,11 +39,11 @@ from typing import Any
 
 import pandas as pd
 
-from ._version import __version__
 from .atomic import write_text_atomic, write_with
 from .cells.feeders import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
 from .faults.spec import FaultSpec
+from .provenance import versions
 from .reports.economics import RobotInvestment
 from .reports.kpis import MESSAGE_COLUMNS, fault_kpis, line_kpis, message_kpis, message_summary, station_table
 from .reports.oee import line_oee
@@ -63,10 +61,8 @@ from .sim.timeparse import parse_duration
 
 __all__ = ["BUSES", "RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
 
-#: Version of the layout of saved results (docs/results.md).
-RESULTS_SCHEMA_VERSION = 1
-
-_DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic", "scipy", "eclipse-zenoh")
+#: Version of the layout of saved results (docs/results.md); 2: provenance.inputs and inputs_sha256.
+RESULTS_SCHEMA_VERSION = 2
 
 EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
 
@@ -80,16 +76,6 @@ def default_interval(until_s: float) -> float:
     if until_s < 86400.0:
         return until_s / 24.0
     return max(3600.0, until_s / 1000.0)
-
-
-def _versions() -> dict[str, str]:
-    out = {"factory": __version__, "python": platform.python_version()}
-    for dist in _DEPENDENCIES:
-        try:
-            out[dist] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:  # pragma: no cover
-            out[dist] = "not installed"
-    return out
 
 
 def _json_safe(value: Any) -> Any:
@@ -488,8 +474,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
     ts["state"] = ts["state"].astype("string")
     provenance = {
-        "versions": _versions(),
+        "versions": versions(),
         "scenario_sha256": scn.sha256,
+        "inputs": [i.as_dict() for i in scn.inputs],
+        "inputs_sha256": scn.inputs_sha256,
         "results_schema": RESULTS_SCHEMA_VERSION,
     }
     return RunResult(

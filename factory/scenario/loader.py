@@ -62,7 +62,12 @@ def load(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Scenari
 
 
 def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, sha256: str | None = None) -> Scenario:
-    """Load and validate a scenario from TOML ``text`` (``path`` names it in errors)."""
+    """Load and validate a scenario from TOML ``text`` (``path`` names it in errors).
+
+    The files the scenario points at (its product data) are read relative to the
+    folder of ``path`` (the current folder for ``"<memory>"``) and recorded in
+    ``Scenario.inputs``; ``sha256`` is that of the TOML bytes (default: of ``text``).
+    """
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -79,7 +84,7 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
     except ValidationError as exc:
         raise _translate(exc, doc, origins, positions, overridden, path) from None
     product_cfg = validated.product  # type: ignore[attr-defined]
-    product = load_product(product_cfg, path) if product_cfg is not None else None
+    product, inputs = load_product(product_cfg, path) if product_cfg is not None else (None, ())
     programs = tuple(validated.programs) + (product.programs if product is not None else ())  # type: ignore[attr-defined]
     scn = Scenario(
         meta=validated.scenario,  # type: ignore[attr-defined]
@@ -99,6 +104,7 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         urpp=validated.urpp,  # type: ignore[attr-defined]
         path=path,
         sha256=sha256 if sha256 is not None else hashlib.sha256(text.encode()).hexdigest(),
+        inputs=inputs,
         document=doc,
         origins=origins,
         positions=positions,

@@ -21,15 +21,17 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import tomllib
 from collections.abc import Iterator
-from pathlib import Path
+from pathlib import Path, PurePath
 
 from pydantic import Field
 
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import BomLine, OptionSpec, PlanStep, Product
 from ..config import NAME_PATTERN, Config
+from ..provenance import Input
 from .errors import ScenarioError
 from .locate import locate, nearest_line
 
@@ -52,14 +54,38 @@ class ProductConfig(Config):
     machine_files: str = Field("machine_files.csv", description="Machine files: device programs (CSV).")
 
 
-def _rows(path: Path, columns: tuple[str, ...]) -> Iterator[tuple[int, dict[str, str]]]:
+class _Files:
+    """Reads the product's data files, each once, and keeps every file read as an input."""
+
+    def __init__(self, folder: Path, rel_dir: str) -> None:
+        self.folder = folder  # the data folder
+        self.rel_dir = rel_dir  # the same, relative to the scenario's folder
+        self.inputs: dict[str, Input] = {}
+
+    def text(self, name: str, what: str) -> tuple[Path, str]:
+        """``(path, text)`` of the data file ``name``; records the hash of the bytes it decodes."""
+        path = self.folder / name
+        shown = str(path)
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise ScenarioError(shown, 0, "", f"no such file (expected {what})") from None
+        except IsADirectoryError:
+            raise ScenarioError(shown, 0, "", f"is a folder (expected {what})") from None
+        except OSError as exc:
+            raise ScenarioError(shown, 0, "", f"cannot read: {exc.strerror}") from None
+        rel = PurePath(os.path.normpath(os.path.join(self.rel_dir, name))).as_posix()
+        self.inputs.setdefault(rel, Input.of(rel, data))
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            kind = "TOML" if path.suffix == ".toml" else "CSV"
+            raise ScenarioError(shown, 0, "", f"not UTF-8 text (expected a {kind} file in UTF-8)") from None
+        return path, text.replace("\r\n", "\n").replace("\r", "\n")  # as text-mode reading does
+
+
+def _rows(path: Path, text: str, columns: tuple[str, ...]) -> Iterator[tuple[int, dict[str, str]]]:
     name = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(name, 0, "", "no such file (expected a product data file)") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(name, 0, "", "not UTF-8 text (expected a CSV file in UTF-8)") from None
     reader = csv.DictReader(text.splitlines())
     header = reader.fieldnames or []
     for col in header:
@@ -103,13 +129,10 @@ def _float(name: str, line: int, col: str, value: str) -> float:
     return v
 
 
-def _options(path: Path) -> tuple[OptionSpec, ...]:
+def _options(path: Path, text: str) -> tuple[OptionSpec, ...]:
     name = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
         doc = tomllib.loads(text)
-    except FileNotFoundError:
-        raise ScenarioError(name, 0, "", "no such file (expected the product's variants.toml)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(name, 1, "document", f"malformed TOML: {exc} (expected valid TOML)") from None
     pos = locate(text)
@@ -156,17 +179,23 @@ def _options(path: Path) -> tuple[OptionSpec, ...]:
     return tuple(out)
 
 
-def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
-    """Read and validate the product data files named by ``cfg``."""
+def load_product(cfg: ProductConfig, scenario_path: str) -> tuple[Product, tuple[Input, ...]]:
+    """Read and validate the product data files named by ``cfg``.
+
+    Returns:
+        The product, and the files read (paths relative to the folder of
+        ``scenario_path``, or to the current folder for ``"<memory>"``), sorted by path.
+    """
     base = Path(scenario_path).parent / cfg.dir if scenario_path != "<memory>" else Path(cfg.dir)
-    options = _options(base / cfg.variants)
+    files = _Files(base, cfg.dir)
+    options = _options(*files.text(cfg.variants, "the product's variants.toml"))
     known = {o.name: set(o.values) for o in options}
 
-    plan_path = base / cfg.plan
+    plan_path, plan_text = files.text(cfg.plan, "a product data file")
     plan: list[PlanStep] = []
     plan_lines: dict[str, int] = {}
     devices: dict[str, int] = {}
-    for line, row in _rows(plan_path, PLAN_COLUMNS):
+    for line, row in _rows(plan_path, plan_text, PLAN_COLUMNS):
         n = str(plan_path)
         seq = _int(n, line, "seq", row["seq"], 1)
         if plan and seq <= plan[-1].seq:
@@ -197,12 +226,10 @@ def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
     if not plan:
         raise ScenarioError(str(plan_path), 1, "", "no operations (expected at least one row)")
 
-    bom_path = base / cfg.bom
+    bom_path, bom_text = files.text(cfg.bom, "a product data file")
     bom: list[BomLine] = []
     seen_parts: dict[str, int] = {}
-    for line, row in _rows(
-        bom_path, ("part_number", "description", "qty", "presentation", "key", "operation", "options", "supplier_ppm")
-    ):
+    for line, row in _rows(bom_path, bom_text, BOM_COLUMNS):
         n = str(bom_path)
         pn = row["part_number"]
         if not NAME_PATTERN.match(pn):
@@ -257,12 +284,10 @@ def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
             f"{len(bases)} lines with presentation pallet (expected exactly one base part)",
         )
 
-    mf_path = base / cfg.machine_files
+    mf_path, mf_text = files.text(cfg.machine_files, "a product data file")
     programs: list[ProgramConfig] = []
     have: set[tuple[str, str]] = set()
-    for line, row in _rows(
-        mf_path, ("device", "program", "version", "size_bytes", "load_s", "capability", "calibration")
-    ):
+    for line, row in _rows(mf_path, mf_text, MF_COLUMNS):
         n = str(mf_path)
         key = (row["device"], row["program"])
         if key in have:
@@ -295,4 +320,4 @@ def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
                     f"program {prog!r} for {step.device!r} (variant {variant}) is not in {cfg.machine_files} "
                     "(expected a row for it: a missing program is an error)",
                 )
-    return product
+    return product, tuple(sorted(files.inputs.values()))

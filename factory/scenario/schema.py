@@ -23,6 +23,7 @@ from ..cim.product import Product
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
 from ..faults.spec import FaultSpec
 from ..network.topology import NetworkConfig
+from ..provenance import Input, inputs_sha256
 from .economics import EconomicsConfig
 from .expand import Origin
 from .locate import Path
@@ -136,6 +137,10 @@ class Scenario:
         urpp: the `[urpp]` table (a URPP as the robots' control computer), if any.
         path: the file it was loaded from (``"<memory>"`` if none).
         sha256: sha256 of the file's bytes (of the canonical text for in-memory scenarios).
+        inputs: every other file the scenario read (its product data files), sorted by
+            path: path relative to the scenario's folder and sha256 of the bytes parsed
+            (:class:`factory.provenance.Input`); none for a scenario that points at no file.
+        inputs_sha256: sha256 over them all (:func:`factory.provenance.inputs_sha256`).
         document: the expanded, validated document (plain data).
     """
 
@@ -156,6 +161,7 @@ class Scenario:
     urpp: UrppScenarioConfig | None = None
     path: str = "<memory>"
     sha256: str = ""
+    inputs: tuple[Input, ...] = ()
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
     origins: dict[tuple[str, int], Origin] = field(default_factory=dict, repr=False, compare=False)
     positions: dict[Path, int] = field(default_factory=dict, repr=False, compare=False)
@@ -163,6 +169,11 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.meta.name
+
+    @property
+    def inputs_sha256(self) -> str:
+        """sha256 over :attr:`inputs` (``path\\0sha256\\n`` lines sorted by path)."""
+        return inputs_sha256(self.inputs)
 
     @property
     def has_control_system(self) -> bool:
