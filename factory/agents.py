@@ -223,7 +223,7 @@ def serve(
 
     Args:
         scenario: the scenario file to build (default: the path the kernel names; it
-            must have the same sha256 as the kernel's).
+            must have the same sha256 and inputs_sha256 as the kernel's).
         connect_s: wall-clock seconds to keep trying to connect (the run may not be up yet).
         wait_s: wall-clock seconds to wait for the kernel's next request.
         on_ready: called with the run's key and the controllers it runs once it has built
@@ -237,6 +237,8 @@ def serve(
             scn = load(path, list(hello.get("overrides", [])))
             if scn.sha256 != hello["sha256"]:
                 raise AgentError(f"{path}: not the kernel's scenario file (sha256 differs)")
+            if scn.inputs_sha256 != hello.get("inputs_sha256"):
+                raise AgentError(f"{path}: not the kernel's scenario inputs (inputs_sha256 differs)")
             sim = Simulation(int(hello["seed"]), events="none", env=env)
             sim.recorder = EffectRecorder(env)
             bus = AgentBus(env, sim, run=str(hello["run"]))
@@ -261,5 +263,6 @@ def hello_of(scn: Scenario, seed: int, overrides: Sequence[str]) -> dict[str, An
         "overrides": list(overrides),
         "seed": seed,
         "sha256": scn.sha256,
+        "inputs_sha256": scn.inputs_sha256,
         "run": run_key(scn.name),
     }
