@@ -15,6 +15,9 @@
 Every problem is one :class:`ScenarioError` naming the data file, its line and
 the column: a missing or unknown column, a bad value, an operation or option
 that does not exist, a program of the plan missing from the machine files.
+
+Each file is read once; the sha256 of the very bytes parsed is kept as one of
+the scenario's inputs (:mod:`factory.provenance`).
 """
 
 from __future__ import annotations
