@@ -40,7 +40,7 @@ from ._version import __version__
 __all__ = ["DEPENDENCIES", "Input", "inputs_sha256", "version_changes", "versions"]
 
 #: The distributions whose versions results record (besides factory and Python).
-DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic", "scipy", "eclipse-zenoh")
+DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic", "scipy", "eclipse-zenoh", "pymunk")
 
 
 @dataclass(frozen=True, order=True)
