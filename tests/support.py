@@ -15,12 +15,14 @@ from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Sequence
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import factory
 from factory.reports import wip_integral_from_parts
+from factory.sim.states import DOWN_STATES, STATE_NAMES
 
-__all__ = ["Z", "assert_theory", "check_little", "kpi", "replicate", "solve_ctmc", "station"]
+__all__ = ["Z", "assert_theory", "check_little", "down_intervals", "kpi", "replicate", "solve_ctmc", "station"]
 
 #: |sim - theory| must be below Z standard errors.
 Z = 4.0
@@ -90,6 +92,25 @@ def station(runs: Sequence[factory.RunResult], name: str, col: str) -> list[floa
 
 def kpi(runs: Sequence[factory.RunResult], key: str) -> list[float]:
     return [float(r.kpis[key]) for r in runs]
+
+
+def down_intervals(events: pd.DataFrame, server: str, until_s: float) -> list[tuple[float, float]]:
+    """The intervals ``(start_s, end_s)`` in which ``server`` (``cells/<station>/<i>``) was in a down
+    state (down-waiting-repair or down-in-repair), from the ``state`` events of the event log in log
+    order; one still down at the end closes at ``until_s``."""
+    down = {STATE_NAMES[s] for s in DOWN_STATES}
+    states = events[(events["kind"] == "state") & (events["entity"] == server)]
+    out: list[tuple[float, float]] = []
+    since: float | None = None
+    for t, info in zip(states["time_s"].tolist(), states["info"].tolist(), strict=True):
+        if info in down and since is None:
+            since = t
+        elif info not in down and since is not None:
+            out.append((since, t))
+            since = None
+    if since is not None:
+        out.append((since, until_s))
+    return out
 
 
 def solve_ctmc(initial: Hashable, moves: Callable[[Hashable], list[tuple[Hashable, float]]]):

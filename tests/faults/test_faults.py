@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from support import down_intervals
 
 import factory
 from factory.faults import FAULT_KINDS, FaultKind, FaultSpec, matches, register_fault_kind
@@ -41,26 +42,16 @@ def test_globs_match_whole_segments() -> None:
     assert matches("cells/R07", "cells/R07") and not matches("cells/R0", "cells/R07")
 
 
-def test_every_registered_kind_models_an_effect() -> None:
-    # the five kinds of the core, each registered by the room that models it
-    want = {
-        "station-breakdown": "factory.cells.failures",
-        "conveyor-stop": "factory.cells.conveyor",
-        "feeder-jam": "factory.cells.feeders",
-        "link-cut": "factory.network.topology",
-        "computer-crash": "factory.cim.computers",
-    }
-    for name, module in want.items():
-        kind = FAULT_KINDS[name]
-        assert type(kind).__module__ == module
-        assert type(kind).inject is not FaultKind.inject, f"{name} has no effect"
-    # a kind with no target class (so no effect it could have) is refused
+def test_a_kind_without_a_target_class_is_refused() -> None:
+    # (each registered kind's effect is checked in test_fault_effects.py)
     with pytest.raises(ValueError, match="unknown target class"):
 
         @register_fault_kind
         class Nothing(FaultKind):
             name = "nothing"
             target = "nowhere"
+
+    assert "nothing" not in FAULT_KINDS
 
 
 def test_an_injected_breakdown_is_the_sampled_failure_mechanism(run_toml) -> None:
@@ -235,8 +226,9 @@ def test_spec_errors_name_the_field() -> None:
 
 @pytest.mark.timeout(300)
 def test_faults_on_the_bandit_line_have_their_effects_and_are_detected(root) -> None:
+    scn = factory.load_scenario(root / "scenarios" / "bandit.toml")
     res = factory.run(
-        root / "scenarios" / "bandit.toml",
+        scn,
         until="3h",
         faults=[
             # 20 min: found by the next 5-minute status poll of its cell controller
@@ -256,10 +248,24 @@ def test_faults_on_the_bandit_line_have_their_effects_and_are_detected(root) -> 
     assert 7200.0 + 600.0 <= f.loc["cim/c-f2", "detected_s"] <= 7200.0 + 900.0
     crashes = res.computers.set_index("computer")
     assert crashes.loc["c-f2", "crashes"] == 1
-    assert crashes.loc["c-f2", "down_s"] == pytest.approx(1800.0)
-    # its devices were down for exactly the crash
+    assert crashes.loc["c-f2", "down_s"] == 1800.0
+    # its devices were down for exactly the crash: the servers of the devices c-f2 controls (its
+    # local I/O stops them, failure mode controller:c-f2) are booked down-in-repair from the crash
+    # at 2 h to the restart at 2 h 30 min, and down at no other time of the 3 h
     ev = res.events
-    assert ((ev["kind"] == "crash") & (ev["entity"] == "cim/c-f2")).sum() == 1
+    assert ev.loc[(ev["kind"] == "crash") & (ev["entity"] == "cim/c-f2"), "time_s"].tolist() == [7200.0]
+    assert ev.loc[(ev["kind"] == "restart") & (ev["entity"] == "cim/c-f2"), "time_s"].tolist() == [9000.0]
+    (cell,) = [c for c in scn.computers if c.name == "c-f2"]
+    servers = [f"cells/{d}/{i}" for d in cell.controls for i in range(int(res.stations.loc[d, "servers"]))]
+    assert len(servers) == 3  # R04, R05, R06
+    for server in servers:
+        assert down_intervals(ev, server, res.until_s) == [(7200.0, 9000.0)], server
+    by_crash = ev[ev["info"] == "controller:c-f2"]
+    assert sorted(by_crash.loc[by_crash["kind"] == "fail", "entity"]) == servers
+    assert sorted(by_crash.loc[by_crash["kind"] == "repair", "entity"]) == servers
+    assert set(by_crash["time_s"]) == {7200.0, 9000.0}
+    for d in cell.controls:  # the 30 min down of the 2 h window after the 1 h warm-up
+        assert res.stations.loc[d, "down_share"] * (res.until_s - res.warmup_s) == pytest.approx(1800.0, rel=1e-12)
     # messages to the MES sent during the cut arrive only after it is restored
     m = res.messages
     to_mes = m[(m["dest"] == "cim/mes") & (m["sent_s"] > 5400.0 + 1) & (m["sent_s"] < 6000.0 - 1)]
