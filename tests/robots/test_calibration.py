@@ -130,9 +130,11 @@ def test_tilt_about_y_gives_huge_dh_offsets_but_hayati_recovers_it() -> None:
     assert 1e-6 < err < 1e-3  # the averaged-direction remedy is an approximation
 
 
-def test_compensation_improves_accuracy_about_forty_to_one() -> None:
-    """Seed Table 1: 6.82 -> 0.19 etc. Errors ~5 mm, theodolite noise 50 um, 24 points per joint."""
-    rng = np.random.default_rng(7)
+def _compensation_gain(seed: int) -> tuple[float, float, int]:
+    """One simulated PUMA 560 (as-built errors ~5 mm), calibrated with 50 um theodolite noise and 24
+    points per joint, then driven to 25 well-conditioned targets with and without compensation:
+    (RMS position error before, after, m; the most Newton-Raphson iterations a target took)."""
+    rng = np.random.default_rng(seed)
     nominal = puma560()
     true = nominal.perturbed(rng, length_sigma_m=1e-3, angle_sigma_rad=2e-3)
     ident = calibrate(true, nominal=nominal, noise_sigma_m=5e-5, rng=rng)
@@ -144,11 +146,48 @@ def test_compensation_improves_accuracy_about_forty_to_one() -> None:
         comp = compensate(nominal=nominal, calibrated=ident, target=T, q_ref=q)
         after.append(np.linalg.norm(true.fk(comp.q)[:3, 3] - T[:3, 3]))
         iterations.append(comp.iterations)
-    rms_before = float(np.sqrt(np.mean(np.square(before))))
-    rms_after = float(np.sqrt(np.mean(np.square(after))))
-    assert 2e-3 < rms_before < 2e-2
-    assert 20 < rms_before / rms_after < 100
-    assert max(iterations) <= 6
+    return float(np.sqrt(np.mean(np.square(before)))), float(np.sqrt(np.mean(np.square(after)))), max(iterations)
+
+
+#: The seed's compensation paper (PUMA 560), Table 1, total RMS error initial -> compensated, mm:
+#: "the accuracy is improved by approximately a factor of 40 to 1", in 4 to 6 iterations.
+SEED_TABLE_1_MM = ((6.82, 0.19), (5.88, 0.16), (5.52, 0.13))
+
+#: The spread of :func:`_compensation_gain` over 1000 robots (seeds 1000-1999): mean and standard
+#: deviation of log(gain), and of the RMS error before compensation, mm.
+LOG_GAIN_MEAN, LOG_GAIN_SD = 4.0235, 0.3590
+BEFORE_MEAN_MM, BEFORE_SD_MM = 5.227, 1.356
+
+
+def test_compensation_gain_is_within_its_sampling_spread_of_the_seeds_forty_to_one() -> None:
+    """The gain (RMS error before / after compensation) of 8 simulated robots, against a band set by
+    the gain's sampling spread, which holds the seed's figure.
+
+    How the band was derived: :func:`_compensation_gain` over 1000 other robots (seeds 1000-1999,
+    these sample sizes) gives log(gain) with mean 4.0235 and standard deviation 0.359 (normal: skew
+    0.00, excess kurtosis -0.19, D'Agostino p = 0.44; gains 20-152, median 56), and RMS error before
+    with mean 5.23 mm, standard deviation 1.36 mm. The estimator here, the mean of 8 independent
+    log(gain), has standard error 0.359 / sqrt(8) = 0.127: the band is its mean +- 4 standard errors,
+    gain exp(4.0235 +- 0.508) = 33.6 to 92.9 (a correct model fails it with probability 6e-5; the fixed
+    seeds make the outcome deterministic). One robot's gain alone would only bound it to 13-235.
+
+    The seed's figure, "approximately 40 to 1" (Table 1: 35.9, 36.8 and 42.5, errors of 5.5-6.8 mm
+    before), is inside the band; the seed's three robots fall at the 10th to 23rd percentiles of this
+    model's robots (its compensation does a little better than theirs)."""
+    runs = [_compensation_gain(seed) for seed in range(8)]
+    log_gain = np.log([b / a for b, a, _ in runs])
+    se = LOG_GAIN_SD / math.sqrt(len(runs))
+    low, high = math.exp(LOG_GAIN_MEAN - 4 * se), math.exp(LOG_GAIN_MEAN + 4 * se)
+    assert (round(low, 1), round(high, 1)) == (33.6, 92.9)  # as the docstring says
+    assert low < math.exp(log_gain.mean()) < high, np.exp(log_gain)
+    seed_gains = [b / a for b, a in SEED_TABLE_1_MM]
+    assert low < 40.0 < high and all(low < g < high for g in seed_gains)
+    # the errors before compensation are the seed's size: mean within 4 standard errors of 5.23 mm
+    mean_before_mm = 1e3 * float(np.mean([b for b, _, _ in runs]))
+    assert abs(mean_before_mm - BEFORE_MEAN_MM) < 4 * BEFORE_SD_MM / math.sqrt(len(runs))
+    assert all(5.5 < b < 7.0 for b, _ in SEED_TABLE_1_MM)
+    # "4 to 6 iterations in all cases tested": the most any target of the 8 robots takes
+    assert 4 <= max(it for _, _, it in runs) <= 6
 
 
 def test_compensation_with_exact_model_reaches_encoder_resolution() -> None:
