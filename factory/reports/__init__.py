@@ -5,6 +5,7 @@ results folder (tables, CSV, one HTML page)."""
 from .availability import availability_table
 from .bottleneck import active_periods, bottleneck, bottleneck_shares, state_intervals
 from .campaign import clopper_pearson, detection, fault_costs, fault_loss, mission_reliability
+from .display import display_frame, display_number, quantity_of
 from .economics import RobotInvestment, annualize, downtime_cost, macrs_rates
 from .kpis import (
     MESSAGE_COLUMNS,
@@ -50,6 +51,8 @@ __all__ = [
     "bottleneck_shares",
     "clopper_pearson",
     "detection",
+    "display_frame",
+    "display_number",
     "downtime_cost",
     "fault_costs",
     "fault_kpis",
@@ -73,6 +76,7 @@ __all__ = [
     "paired_difference",
     "poisson_upper",
     "quality_kpis",
+    "quantity_of",
     "replications_needed",
     "report_tables",
     "sigma_level",
