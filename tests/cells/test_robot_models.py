@@ -213,11 +213,14 @@ def test_gripper_wear_raises_drops_and_miscalibration_the_placement_error(cache:
     assert drift["robot_place_defects"] > base["robot_place_defects"]
 
 
-def test_same_seed_same_digest_and_physics_mode_matches_geometry(cache: Path) -> None:
+def test_same_seed_same_digest_and_an_offline_nominal_program_misses_by_millimetres(cache: Path) -> None:
+    # (surrogate mode; that physics and surrogate agree is test_surrogate_and_physics_are_equivalent...)
     a = robot(cache, f'{GRIP}, insertion = true, insert_depth_mm = 10, programming = "offline-nominal"', "300s")
     b = robot(cache, f'{GRIP}, insertion = true, insert_depth_mm = 10, programming = "offline-nominal"', "300s")
     assert a.digest() == b.digest()
     r = row(a)
+    # programmed on the nominal model: the as-built errors (0.5 mm, 1 mrad per link) put the part
+    # millimetres off, far beyond the 0.02 mm repeatability
     assert r["robot_ops"] > 0 and 0.5 < r["robot_place_error_p50_mm"] < 5.0
     assert r["robot_lost"] == r["parts_scrapped"]
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from support import down_intervals
 
 import factory
 
@@ -70,9 +71,15 @@ def test_a_host_crash_stops_its_devices_and_it_catches_up_after() -> None:
     assert ev.loc[ev["kind"] == "crash", "time_s"].tolist() == [7200.0, 14400.0 + 600.0, 21600.0 + 1200.0]
     fails = ev[(ev["kind"] == "fail") & (ev["info"] == "controller:host")]
     assert set(fails["entity"]) == {"cells/feeding_robot/0", "cells/identify/0"}
-    # the devices were down exactly while the host was (3 x 10 min of the 7.5 h window)
-    down = res.stations.loc["feeding_robot", "down_share"] * res.kpis["observed_s"]
-    assert down == pytest.approx(3 * 600.0)
+    # the devices were down exactly while the host was: each of their servers is down from each
+    # crash to the restart 10 min later and at no other time (3 x 10 min of the 7.5 h window)
+    restarts = ev.loc[ev["kind"] == "restart", "time_s"].tolist()
+    assert restarts == [7200.0 + 600.0, 15000.0 + 600.0, 22800.0 + 600.0]
+    crashes = list(zip(ev.loc[ev["kind"] == "crash", "time_s"].tolist(), restarts, strict=True))
+    for device in ("feeding_robot", "identify"):
+        assert down_intervals(ev, f"cells/{device}/0", res.until_s) == crashes, device
+        down = res.stations.loc[device, "down_share"] * res.kpis["observed_s"]
+        assert down == pytest.approx(3 * 600.0, rel=1e-12)
     # what the vision computer sent during a crash was lost, then sent again
     lost_or_resent = res.messages[(res.messages["type"] == "quality-result") & (res.messages["dest"] == "cim/host")]
     assert len(lost_or_resent) > len(ev[ev["kind"] == "inspect"])
