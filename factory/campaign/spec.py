@@ -559,9 +559,9 @@ def _existing(node: Any, loc: Sequence[str | int]) -> KeyPath:
 
 def _pydantic_message(err: Any) -> str:
     try:  # the scenario loader's wording, for the same kinds of errors
-        from ..scenario.loader import _message
+        from ..scenario.translate import pydantic_message
 
-        return _message(err)[0]
+        return pydantic_message(err)[0]
     except Exception:  # pragma: no cover - a pydantic error the loader does not know
         return str(err.get("msg", "invalid"))
 
