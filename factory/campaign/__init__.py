@@ -5,8 +5,10 @@
     from factory.campaign import run_campaign
     df = run_campaign("campaign.toml", workers=4, out="out/")  # one row per (point, replication)
 
-The campaign file format is documented in :mod:`factory.campaign.spec`, the
-result folder in :mod:`factory.campaign.store`, the backends and retries in
+The campaign file format is documented in :mod:`factory.campaign.spec` (which
+loads it), its tables and their bounds in :mod:`factory.campaign.schema`, what it
+means (design points, seeds) in :mod:`factory.campaign.design`, the result folder in
+:mod:`factory.campaign.store`, the backends and retries in
 :mod:`factory.campaign.runner`, the command in :mod:`factory.campaign.command`.
 """
 

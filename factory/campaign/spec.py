@@ -6,7 +6,7 @@ factor × one fault set) for ``replications`` seeds. Example::
     [campaign]
     name = "two-machines-crews"       # required; letters, digits, _ . -
     scenario = "../two_machines.toml" # required; relative to the campaign file
-    replications = 20                 # required; whole number >= 1
+    replications = 20                 # required; whole number 1..10,000
     until = "8h"                      # optional horizon (default: the scenario's)
     warmup = "1h"                     # optional end of the warm-up (default: the scenario's)
     seed = 1                          # optional base seed (default: the scenario's seed)
@@ -53,37 +53,51 @@ table (docs/scenarios.md); vary its values with factors
 A replication's ``mission`` is true when all hold, NA when a KPI is missing or
 NaN (or the replication failed).
 
-**Validation.** Unknown keys, wrong types, bad durations, a missing scenario
-file, duplicate names and factor values the scenario rejects (each value and
-each design point is loaded with ``factory.scenario.load(path, overrides)``)
-raise :class:`CampaignError` with one line ``FILE:LINE: field.path: message``.
-The warm-up must end before the horizon at every design point (the campaign's
-``until``/``warmup`` else the point's scenario values).
+**Validation.** The file's tables are typed configuration models
+(:mod:`factory.campaign.schema`, the same machinery as a scenario's): unknown keys,
+wrong types, bad durations, duplicate names and counts over their bounds (at most
+10,000 replications and 10,000 design points, ...) are refused there; then a missing
+scenario file, factor values and design points the scenario rejects (each value and
+each design point is loaded with ``factory.scenario.load(path, overrides)``), fault
+targets that match nothing of the scenario and a baseline that names no point.
+Every problem raises :class:`CampaignError` with one line
+``FILE:LINE: field.path: message``. The warm-up must end before the horizon at every
+design point (the campaign's ``until``/``warmup`` else the point's scenario values).
+
+This module loads the file; the meaning (:class:`Campaign`, design points) is
+:mod:`factory.campaign.design`, the tables and their bounds :mod:`factory.campaign.schema`.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
-import math
 import os
 import tomllib
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config import NAME_PATTERN, show_value
-from ..faults.spec import FaultSpec
+from pydantic import ValidationError
+
 from ..scenario.check import check_faults
 from ..scenario.errors import ScenarioError, format_path
 from ..scenario.loader import load as load_scenario
-from ..scenario.loader import loads as _loads_scenario_text
-from ..scenario.loader import parse_override
 from ..scenario.locate import Path as KeyPath
 from ..scenario.locate import locate, nearest_line
 from ..scenario.schema import Scenario
+from ..scenario.translate import toml_error, translate
 from ..sim.timeparse import DurationError, format_duration, parse_duration
+from .design import (
+    Campaign,
+    Condition,
+    DesignPoint,
+    Factor,
+    FaultSet,
+    design_points,
+    render_value,
+    show_point_value,
+)
+from .errors import CampaignError
+from .schema import MAX_HORIZON_S, MAX_REPLICATIONS, RESERVED_COLUMNS, CampaignFile
 
 __all__ = [
     "RESERVED_COLUMNS",
@@ -97,178 +111,9 @@ __all__ = [
     "render_value",
 ]
 
-#: Columns of the result table that factor names may not take.
-RESERVED_COLUMNS = (
-    "point",
-    "point_index",
-    "fault_set",
-    "replication",
-    "seed",
-    "status",
-    "error",
-    "attempts",
-    "wall_s",
-    "digest",
-    "down_minutes",
-    "mission",
-)
 
-
-class CampaignError(ScenarioError):
-    """An invalid campaign file, command-line value or result folder.
-
-    ``str(err)`` is ``FILE:LINE: field.path: message``; line 0 means the file as
-    a whole. Command-line options (``--until``) are shown without a line.
-    """
-
-    def __str__(self) -> str:
-        where = self.file if self.file.startswith("-") else f"{self.file}:{self.line}"
-        return f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
-
-
-@dataclass(frozen=True)
-class Factor:
-    """One factor: a scenario override key and the values it takes."""
-
-    name: str
-    key: str
-    values: tuple[Any, ...]
-
-
-@dataclass(frozen=True)
-class FaultSet:
-    """A named list of fault specs (dicts passed unchanged to ``factory.run``)."""
-
-    name: str
-    faults: tuple[dict[str, Any], ...] = ()
-
-
-@dataclass(frozen=True)
-class Condition:
-    """A mission condition: ``min <= kpis[kpi] <= max`` (either bound optional)."""
-
-    kpi: str
-    min: float | None = None
-    max: float | None = None
-
-    def holds(self, value: Any) -> bool | None:
-        """True or False; None when ``value`` is missing, not a number or NaN."""
-        if isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, int | float) or math.isnan(value):
-            return None
-        return (self.min is None or value >= self.min) and (self.max is None or value <= self.max)
-
-
-@dataclass(frozen=True)
-class DesignPoint:
-    """One design point: a value per factor and a fault set."""
-
-    index: int
-    name: str
-    factors: dict[str, Any]
-    fault_set: str
-    overrides: tuple[str, ...]
-    faults: tuple[dict[str, Any], ...]
-
-    def manifest(self) -> dict[str, Any]:
-        """The JSON form stored in ``campaign.json``."""
-        return {
-            "index": self.index,
-            "name": self.name,
-            "factors": dict(self.factors),
-            "fault_set": self.fault_set,
-            "overrides": list(self.overrides),
-            "faults": [dict(f) for f in self.faults],
-        }
-
-
-@dataclass(frozen=True)
-class Campaign:
-    """A validated campaign file (times in seconds; ``None`` = the scenario's)."""
-
-    path: str
-    sha256: str
-    name: str
-    scenario_path: str
-    scenario_sha256: str
-    replications: int
-    until_s: float | None
-    warmup_s: float | None
-    seed: int
-    baseline: str
-    factors: tuple[Factor, ...]
-    fault_sets: tuple[FaultSet, ...]
-    points: tuple[DesignPoint, ...]
-    mission: tuple[Condition, ...] = ()
-    overrides: dict[str, Any] = field(default_factory=dict)
-
-    def seed_of(self, replication: int) -> int:
-        """The seed of replication ``replication`` (the same at every design point)."""
-        return self.seed + replication
-
-    def point(self, ref: str | int) -> DesignPoint:
-        """A design point by name or index (``"3"`` is an index)."""
-        if isinstance(ref, int) or ref.strip().isdigit():
-            idx = int(ref)
-            if 0 <= idx < len(self.points):
-                return self.points[idx]
-        else:
-            for p in self.points:
-                if p.name == ref:
-                    return p
-        names = ", ".join(p.name for p in self.points[:8]) + (", ..." if len(self.points) > 8 else "")
-        raise CampaignError(
-            "--only", 0, "", f"no design point {ref!r} (expected an index 0..{len(self.points) - 1} or one of: {names})"
-        )
-
-    def select(self, only: str | None = None) -> list[tuple[DesignPoint, int]]:
-        """The (point, replication) pairs to run: all, or ``POINT:REP`` / ``POINT``."""
-        if only is None:
-            return [(p, r) for p in self.points for r in range(self.replications)]
-        ref, sep, rep = only.rpartition(":")
-        if not sep or not rep.strip().isdigit():
-            return [(self.point(only), r) for r in range(self.replications)]
-        r = int(rep)
-        if not 0 <= r < self.replications:
-            raise CampaignError("--only", 0, "", f"replication {r} out of range (expected 0..{self.replications - 1})")
-        return [(self.point(ref), r)]
-
-
-def render_value(value: Any) -> str:
-    """``value`` as a TOML value (``"x"``, ``2``, ``true``, ``{ a = 1 }``)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t") + '"'
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(render_value(v) for v in value) + "]"
-    if isinstance(value, Mapping):
-        items = ", ".join(f"{_render_key(str(k))} = {render_value(v)}" for k, v in value.items())
-        return "{ " + items + " }" if items else "{}"
-    raise TypeError(f"cannot write {type(value).__name__} as TOML")
-
-
-def _render_key(key: str) -> str:
-    return key if key and all(c.isalnum() or c in "_-" for c in key) else render_value(key)
-
-
-def _show(value: Any) -> str:
-    """A value in a design point name."""
-    return value if isinstance(value, str) else render_value(value)
-
-
-# -- loading -----------------------------------------------------------------
 class _Doc:
-    """The raw document with its key positions; raises located errors."""
+    """The campaign file's text: its name and the line of every key; raises located errors."""
 
     def __init__(self, file: str, text: str) -> None:
         self.file = file
@@ -277,52 +122,9 @@ class _Doc:
     def error(self, path: KeyPath, message: str) -> CampaignError:
         return CampaignError(self.file, nearest_line(self.pos, path), format_path(path), message)
 
-    def table(self, value: Any, path: KeyPath, allowed: Sequence[str], required: Sequence[str] = ()) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            raise self.error(path, f"got {show_value(value)} (expected a table)")
-        for key in value:
-            if key not in allowed:
-                raise self.error((*path, key), f"unknown key (expected one of: {', '.join(allowed)})")
-        for key in required:
-            if key not in value:
-                raise self.error((*path, key), "missing (a required key)")
-        return value
 
-    def tables(self, value: Any, path: KeyPath) -> list[Any]:
-        if not isinstance(value, list):
-            raise self.error(path, f"got {show_value(value)} (expected an array of tables [[{format_path(path)}]])")
-        return value
-
-    def name(self, value: Any, path: KeyPath) -> str:
-        if not isinstance(value, str):
-            raise self.error(path, f"got {show_value(value)} (expected a string)")
-        if not NAME_PATTERN.match(value):
-            raise self.error(path, f"got {value!r} (expected a name of letters, digits, '_', '.', '-')")
-        return value
-
-    def string(self, value: Any, path: KeyPath) -> str:
-        if not isinstance(value, str) or not value.strip():
-            raise self.error(path, f"got {show_value(value)} (expected a non-empty string)")
-        return value
-
-    def whole(self, value: Any, path: KeyPath, low: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise self.error(path, f"got {show_value(value)} (expected a whole number >= {low})")
-        return value
-
-    def number(self, value: Any, path: KeyPath) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
-            raise self.error(path, f"got {show_value(value)} (expected a number)")
-        return float(value)
-
-    def duration(self, value: Any, path: KeyPath, positive: bool) -> float:
-        try:
-            seconds = parse_duration(value)
-        except DurationError as exc:
-            raise self.error(path, str(exc)) from None
-        if seconds < 0 or (positive and seconds == 0):
-            raise self.error(path, f"got {show_value(value)} (expected a duration {'>' if positive else '>='} 0)")
-        return seconds
+def _campaign_error(err: ScenarioError) -> CampaignError:
+    return CampaignError(err.file, err.line, err.field, err.message)
 
 
 def load_campaign(
@@ -354,39 +156,25 @@ def load_campaign(
         raise CampaignError(file, line, "", "not UTF-8 text (expected a TOML file in UTF-8)") from None
     try:
         raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError:
-        try:  # the scenario loader's message for malformed TOML, with its line
-            _loads_scenario_text(text, file)
-        except ScenarioError as err:
-            raise CampaignError(err.file, err.line, err.field, err.message) from None
-        raise  # pragma: no cover - both parsers are tomllib
-    return _build(_Doc(file, text), raw, Path(path), hashlib.sha256(data).hexdigest(), replications, until)
+    except tomllib.TOMLDecodeError as exc:
+        raise _campaign_error(toml_error(text, file, str(exc))) from None
+    doc = _Doc(file, text)
+    try:
+        spec = CampaignFile.model_validate(raw)
+    except ValidationError as exc:
+        raise _campaign_error(translate(exc, raw, {}, doc.pos, [], file)) from None
+    return _build(doc, raw, spec, Path(path), hashlib.sha256(data).hexdigest(), replications, until)
 
 
-def _build(
-    doc: _Doc,
-    raw: dict[str, Any],
-    path: Path,
-    sha256: str,
-    replications: int | None,
-    until: float | str | None,
-) -> Campaign:
-    doc.table(raw, (), ("campaign", "factors", "fault_sets", "mission"), ("campaign",))
-    head = doc.table(
-        raw["campaign"],
-        ("campaign",),
-        ("name", "scenario", "replications", "until", "warmup", "seed", "baseline"),
-        ("name", "scenario", "replications"),
-    )
-    name = doc.name(head["name"], ("campaign", "name"))
-    reps = doc.whole(head["replications"], ("campaign", "replications"), 1)
-    until_s = doc.duration(head["until"], ("campaign", "until"), True) if "until" in head else None
-    warmup_s = doc.duration(head["warmup"], ("campaign", "warmup"), False) if "warmup" in head else None
+def _cli_overrides(replications: int | None, until: float | str | None) -> dict[str, Any]:
+    """``--replications`` and ``--until``, checked as the file's values are."""
     cli: dict[str, Any] = {}
     if replications is not None:
         if isinstance(replications, bool) or not isinstance(replications, int) or replications < 1:
             raise CampaignError("--replications", 0, "", f"got {replications!r} (expected a whole number >= 1)")
-        reps = cli["replications"] = replications
+        if replications > MAX_REPLICATIONS:
+            raise CampaignError("--replications", 0, "", f"got {replications} (expected at most {MAX_REPLICATIONS})")
+        cli["replications"] = replications
     if until is not None:
         try:
             u = parse_duration(until)
@@ -394,42 +182,80 @@ def _build(
             raise CampaignError("--until", 0, "", str(exc)) from None
         if not u > 0:
             raise CampaignError("--until", 0, "", f"got {until!r} (expected a duration > 0)")
-        until_s = cli["until_s"] = u
+        if u > MAX_HORIZON_S:
+            raise CampaignError("--until", 0, "", f"got {until!r} (expected at most 100 years)")
+        cli["until_s"] = u
+    return cli
 
-    scn_rel = doc.string(head["scenario"], ("campaign", "scenario"))
-    scn_path = (path.parent / scn_rel) if not Path(scn_rel).is_absolute() else Path(scn_rel)
+
+def _build(
+    doc: _Doc,
+    raw: dict[str, Any],
+    spec: CampaignFile,
+    path: Path,
+    sha256: str,
+    replications: int | None,
+    until: float | str | None,
+) -> Campaign:
+    """The campaign of a file whose tables are valid: what needs the scenario is checked here."""
+    head = spec.campaign
+    cli = _cli_overrides(replications, until)
+    reps = cli.get("replications", head.replications)
+    until_s = cli.get("until_s", head.until)
+    warmup_s = head.warmup
+
+    scn_path = path.parent / head.scenario if not Path(head.scenario).is_absolute() else Path(head.scenario)
     if not scn_path.is_file():
         raise doc.error(("campaign", "scenario"), f"no such file {str(scn_path)!r} (expected a scenario .toml file)")
     try:
         base = load_scenario(scn_path)
     except ScenarioError as err:
-        raise CampaignError(err.file, err.line, err.field, err.message) from None
-    horizon_key = ("campaign", "warmup") if "warmup" in head else ("campaign", "until")
+        raise _campaign_error(err) from None
     why = _horizon_problem(base, until_s, warmup_s)
     if why:
-        raise doc.error(horizon_key, why)
-    seed = doc.whole(head["seed"], ("campaign", "seed"), 0) if "seed" in head else int(base.meta.seed)
+        raise doc.error(("campaign", "warmup") if head.warmup is not None else ("campaign", "until"), why)
+    seed = head.seed if head.seed is not None else int(base.meta.seed)
 
     loaded: dict[tuple[str, ...], Scenario] = {(): base}
-    factors = _factors(doc, raw.get("factors", []), str(scn_path), loaded)
-    fault_sets = _fault_sets(doc, raw.get("fault_sets"), base)
-    mission = _mission(doc, raw["mission"]) if "mission" in raw else ()
+    factors = tuple(Factor(name=f.name, key=f.key, values=tuple(f.values)) for f in spec.factors)
+    for i, factor in enumerate(factors):
+        for k, value in enumerate(factor.values):
+            override = f"{factor.key}={render_value(value)}"
+            try:
+                loaded[(override,)] = load_scenario(scn_path, [override])
+            except ScenarioError as err:
+                shown = show_point_value(value)
+                raise doc.error(
+                    ("factors", i, "values", k), f"{factor.key}={shown} is rejected by the scenario: {_detail(err)}"
+                ) from None
+    fault_sets = _fault_sets(doc, raw, spec, base)
+    mission = tuple(Condition(kpi=c.kpi, min=c.min, max=c.max) for c in spec.mission.require) if spec.mission else ()
 
-    points = _points(doc, factors, fault_sets, str(scn_path), loaded)
+    try:
+        points = design_points(factors, fault_sets)
+    except ValueError as exc:
+        raise doc.error(("factors",), str(exc)) from None
     for p in points:
+        if p.overrides not in loaded:  # each value was checked alone; now the combination
+            try:
+                loaded[p.overrides] = load_scenario(scn_path, list(p.overrides))
+            except ScenarioError as err:
+                raise doc.error(
+                    ("factors",), f"design point {p.name!r} is rejected by the scenario: {_detail(err)}"
+                ) from None
         why = _horizon_problem(loaded[p.overrides], until_s, warmup_s)
         if why:
             raise doc.error(("factors",), f"design point {p.name!r}: {why}")
     baseline = points[0].name
-    if "baseline" in head:
-        baseline = doc.string(head["baseline"], ("campaign", "baseline"))
+    if head.baseline is not None:
+        baseline = head.baseline
         if baseline not in {p.name for p in points}:
             shown = ", ".join(p.name for p in points[:8]) + (", ..." if len(points) > 8 else "")
             raise doc.error(("campaign", "baseline"), f"no design point {baseline!r} (expected one of: {shown})")
     return Campaign(
         path=doc.file,
         sha256=sha256,
-        name=name,
+        name=head.name,
         scenario_path=str(scn_path),
         scenario_sha256=base.sha256,
         replications=reps,
@@ -454,172 +280,22 @@ def _horizon_problem(scn: Scenario, until_s: float | None, warmup_s: float | Non
     return f"warm-up {format_duration(start)} is not before until {format_duration(horizon)} (expected warmup < until)"
 
 
-def _factors(doc: _Doc, value: Any, scenario: str, loaded: dict[tuple[str, ...], Scenario]) -> tuple[Factor, ...]:
-    out: list[Factor] = []
-    seen: dict[str, int] = {}
-    for i, item in enumerate(doc.tables(value, ("factors",))):
-        where: KeyPath = ("factors", i)
-        t = doc.table(item, where, ("name", "key", "values"), ("name", "key", "values"))
-        name = doc.name(t["name"], (*where, "name"))
-        if name in RESERVED_COLUMNS:
-            raise doc.error((*where, "name"), f"{name!r} is a column of the results (expected another name)")
-        if name in seen:
-            raise doc.error((*where, "name"), f"duplicate factor name {name!r} (first at factors[{seen[name]}])")
-        seen[name] = i
-        key = doc.string(t["key"], (*where, "key"))
-        try:
-            parse_override(f"{key}=0")
-        except ScenarioError as err:
-            raise doc.error((*where, "key"), err.message) from None
-        values = t["values"]
-        if not isinstance(values, list) or not values:
-            raise doc.error((*where, "values"), f"got {show_value(values)} (expected a non-empty list of values)")
-        shown: dict[str, int] = {}
-        for k, v in enumerate(values):
-            vpath: KeyPath = (*where, "values", k)
-            if not isinstance(v, str | int | float | bool | list | dict):
-                raise doc.error(
-                    vpath, f"got {type(v).__name__} {v!r} (expected a string, number, boolean, list or table)"
-                )
-            s = _show(v)
-            if s in shown:
-                raise doc.error(vpath, f"duplicate value {s} (first at values[{shown[s]}])")
-            shown[s] = k
-            override = f"{key}={render_value(v)}"
-            try:
-                loaded[(override,)] = load_scenario(scenario, [override])
-            except ScenarioError as err:
-                raise doc.error(vpath, f"{key}={s} is rejected by the scenario: {_detail(err)}") from None
-        out.append(Factor(name=name, key=key, values=tuple(values)))
-    return tuple(out)
-
-
 def _detail(err: ScenarioError) -> str:
     if err.file == "--set":
         return f"{err.field}: {err.message}" if err.field else err.message
     return str(err)
 
 
-def _fault_sets(doc: _Doc, value: Any, base: Scenario) -> tuple[FaultSet, ...]:
-    if value is None:
+def _fault_sets(doc: _Doc, raw: dict[str, Any], spec: CampaignFile, base: Scenario) -> tuple[FaultSet, ...]:
+    """The fault sets, their faults as written (passed unchanged to ``factory.run``); every
+    fault's target must match something of the scenario that its kind can hit."""
+    if spec.fault_sets is None:
         return (FaultSet("none"),)
-    items = doc.tables(value, ("fault_sets",))
-    if not items:
-        raise doc.error(("fault_sets",), "empty (expected at least one [[fault_sets]] table)")
     out: list[FaultSet] = []
-    seen: dict[str, int] = {}
-    for i, item in enumerate(items):
-        where: KeyPath = ("fault_sets", i)
-        t = doc.table(item, where, ("name", "faults"), ("name",))
-        name = doc.name(t["name"], (*where, "name"))
-        if name in seen:
-            raise doc.error((*where, "name"), f"duplicate fault set name {name!r} (first at fault_sets[{seen[name]}])")
-        seen[name] = i
-        faults = t.get("faults", [])
-        if not isinstance(faults, list):
-            raise doc.error((*where, "faults"), f"got {show_value(faults)} (expected a list of fault tables)")
-        for j, entry in enumerate(faults):
-            if not isinstance(entry, dict):
-                raise doc.error((*where, "faults", j), f"got {show_value(entry)} (expected a fault table)")
-            _check_fault(doc, entry, (*where, "faults", j), base)
-        out.append(FaultSet(name=name, faults=tuple(dict(f) for f in faults)))
+    for i, (table, written) in enumerate(zip(spec.fault_sets, raw["fault_sets"], strict=True)):
+        for j, fault in enumerate(table.faults):
+            problems = check_faults(base, [fault], ())
+            if problems:
+                raise doc.error(("fault_sets", i, "faults", j, *problems[0].key[1:]), problems[0].message)
+        out.append(FaultSet(name=table.name, faults=tuple(dict(f) for f in written.get("faults", []))))
     return tuple(out)
-
-
-def _check_fault(doc: _Doc, entry: dict[str, Any], where: KeyPath, base: Scenario) -> None:
-    """Validate one fault spec with ``factory.faults.FaultSpec`` and its target against the scenario."""
-    from pydantic import ValidationError
-
-    try:
-        spec = FaultSpec.model_validate(entry)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = tuple(p for p in err["loc"] if isinstance(p, str | int))
-        raise doc.error((*where, *_existing(entry, loc)), _pydantic_message(err)) from None
-    except ScenarioError as err:
-        sub = tuple(int(s) if s.isdigit() else s for s in err.field.replace("[", ".").replace("]", "").split(".") if s)
-        raise doc.error((*where, *sub), err.message) from None
-    problems = check_faults(base, [spec], ())
-    if problems:
-        raise doc.error((*where, *problems[0].key[1:]), problems[0].message)
-
-
-def _existing(node: Any, loc: Sequence[str | int]) -> KeyPath:
-    out: list[str | int] = []
-    for part in loc:
-        inside = isinstance(node, dict) and part in node
-        if inside or (isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)):
-            node = node[part]
-            out.append(part)
-        elif isinstance(part, str) and isinstance(node, dict):
-            out.append(part)  # a missing or unknown key: name it
-            break
-    return tuple(out)
-
-
-def _pydantic_message(err: Any) -> str:
-    try:  # the scenario loader's wording, for the same kinds of errors
-        from ..scenario.translate import pydantic_message
-
-        return pydantic_message(err)[0]
-    except Exception:  # pragma: no cover - a pydantic error the loader does not know
-        return str(err.get("msg", "invalid"))
-
-
-def _mission(doc: _Doc, value: Any) -> tuple[Condition, ...]:
-    t = doc.table(value, ("mission",), ("require",), ("require",))
-    req = t["require"]
-    if not isinstance(req, list) or not req:
-        raise doc.error(("mission", "require"), f"got {show_value(req)} (expected a non-empty list of conditions)")
-    out: list[Condition] = []
-    for i, item in enumerate(req):
-        where: KeyPath = ("mission", "require", i)
-        c = doc.table(item, where, ("kpi", "min", "max"), ("kpi",))
-        kpi = doc.string(c["kpi"], (*where, "kpi"))
-        low = doc.number(c["min"], (*where, "min")) if "min" in c else None
-        high = doc.number(c["max"], (*where, "max")) if "max" in c else None
-        if low is None and high is None:
-            raise doc.error(where, "no bound (expected min, max or both)")
-        if low is not None and high is not None and low > high:
-            raise doc.error((*where, "max"), f"got {high:g} (expected a value >= min {low:g})")
-        out.append(Condition(kpi=kpi, min=low, max=high))
-    return tuple(out)
-
-
-def _points(
-    doc: _Doc,
-    factors: tuple[Factor, ...],
-    fault_sets: tuple[FaultSet, ...],
-    scenario: str,
-    loaded: dict[tuple[str, ...], Scenario],
-) -> tuple[DesignPoint, ...]:
-    points: list[DesignPoint] = []
-    names: dict[str, int] = {}
-    combos = itertools.product(*(f.values for f in factors), fault_sets) if factors else ((fs,) for fs in fault_sets)
-    for index, combo in enumerate(combos):
-        *values, fs = combo
-        assert isinstance(fs, FaultSet)
-        part = ",".join(f"{f.name}={_show(v)}" for f, v in zip(factors, values, strict=True))
-        name = f"{part}|{fs.name}" if factors else fs.name
-        if name in names:
-            raise doc.error(("factors",), f"two design points are named {name!r} (expected distinct values)")
-        names[name] = index
-        overrides = tuple(f"{f.key}={render_value(v)}" for f, v in zip(factors, values, strict=True))
-        if overrides not in loaded:  # each value was checked alone; now the combination
-            try:
-                loaded[overrides] = load_scenario(scenario, list(overrides))
-            except ScenarioError as err:
-                raise doc.error(
-                    ("factors",), f"design point {name!r} is rejected by the scenario: {_detail(err)}"
-                ) from None
-        points.append(
-            DesignPoint(
-                index=index,
-                name=name,
-                factors={f.name: v for f, v in zip(factors, values, strict=True)},
-                fault_set=fs.name,
-                overrides=overrides,
-                faults=fs.faults,
-            )
-        )
-    return tuple(points)

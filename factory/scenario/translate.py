@@ -15,9 +15,12 @@ of problems into that line:
 see :func:`factory.scenario.locate.nearest_line`); a value set by ``--set`` is named
 as such, without a line.
 
->>> msg, extra = pydantic_message({"type": "greater_than_equal", "input": 0, "ctx": {"ge": 1}})
->>> msg, extra
+>>> pydantic_message({"type": "greater_than_equal", "input": 0, "ctx": {"ge": 1}})
 ('got 0 (expected a value >= 1)', [])
+>>> pydantic_message({"type": "less_than_equal", "input": "200d", "ctx": {"le": 86400}})
+("got '200d' (expected a value <= 86400 s)", [])
+>>> pydantic_message({"type": "too_long", "input": [], "ctx": {"max_length": 3, "actual_length": 5}})
+('got 5 items (expected at most 3)', [])
 >>> str(located("c.toml", {("campaign",): 1, ("campaign", "name"): 2}, [], ("campaign", "name"), "bad"))
 'c.toml:2: campaign.name: bad'
 """
@@ -238,15 +241,18 @@ def pydantic_message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
             "less_than_equal": "<=",
         }[kind]
         bound = next(iter(ctx.values())) if ctx else "?"
-        return f"got {got} (expected a value {op} {bound})", []
+        unit = " s" if isinstance(err.get("input"), str) else ""  # a duration, compared in seconds
+        return f"got {got} (expected a value {op} {bound}{unit})", []
     if kind == "string_type":
         return f"got {got} (expected a string)", []
     if kind in ("list_type", "tuple_type"):
         return f"got {got} (expected a list)", []
     if kind in ("dict_type", "model_type", "model_attributes_type", "dataclass_type"):
         return f"got {got} (expected a table)", []
-    if kind in ("too_short", "too_long"):
-        return f"got {got} (expected {ctx.get('min_length', ctx.get('max_length'))} items)", []
+    if kind == "too_short":
+        return f"got {ctx.get('actual_length', got)} items (expected at least {ctx.get('min_length')})", []
+    if kind == "too_long":
+        return f"got {ctx.get('actual_length', got)} items (expected at most {ctx.get('max_length')})", []
     if kind == "value_error":
         return str(ctx.get("error", err.get("msg"))), []
     return str(err.get("msg")), []

@@ -9,8 +9,11 @@ from campaign_support import SCENARIO
 
 from factory.campaign import CampaignError, load_campaign
 from factory.campaign.command import _standalone
+from factory.campaign.docgen import update_file
 from factory.campaign.spec import render_value
 from factory.scenario import ScenarioError, parse_override
+
+ROOT = Path(__file__).resolve().parents[2]
 
 HEAD = f'[campaign]\nname = "c"\nscenario = "{SCENARIO.as_posix()}"\nreplications = 2\nuntil = "1h"\nwarmup = "0s"\n'
 
@@ -52,7 +55,7 @@ CASES = [
     (
         HEAD.replace("replications = 2", "replicatons = 2"),
         "",
-        "4: campaign.replicatons: unknown key (expected one of: name, scenario, replications, until, warmup, seed, baseline)",
+        "4: campaign.replicatons: unknown key (expected one of: baseline, name, replications, scenario, seed, until, warmup)",
     ),
     (
         HEAD.replace("replications = 2", "replications = 0"),
@@ -122,9 +125,70 @@ CASES = [
     (
         HEAD,
         "[campaign.extra]\n",
-        "7: campaign.extra: unknown key (expected one of: name, scenario, replications, until, warmup, seed, baseline)",
+        "7: campaign.extra: unknown key (expected one of: baseline, name, replications, scenario, seed, until, warmup)",
     ),
     (HEAD + 'baseline = "zz"\n', "", "7: campaign.baseline: no design point 'zz' (expected one of: none)"),
+    # the bounds (docs/campaigns.md): counts and horizons are bounded, numbers finite
+    (
+        HEAD.replace("replications = 2", "replications = 10001"),
+        "",
+        "4: campaign.replications: got 10001 (expected a value <= 10000)",
+    ),
+    (
+        HEAD.replace('until = "1h"', 'until = "40000d"'),
+        "",
+        "5: campaign.until: got '40000d' (expected a value <= 3153600000 s)",
+    ),
+    (
+        HEAD + "seed = 2000000000000000000\n",
+        "",
+        "7: campaign.seed: got 2000000000000000000 (expected a value <= 1000000000000000000)",
+    ),
+    (
+        HEAD,
+        '[[factors]]\nname = "a"\nkey = "stations.m1.servers"\nvalues = [' + ", ".join(map(str, range(1, 102))) + "]\n"
+        '[[factors]]\nname = "b"\nkey = "stations.m1.buffer"\nvalues = [' + ", ".join(map(str, range(1, 101))) + "]\n",
+        "7: factors: 10100 design points (factor values x fault sets; expected at most 10,000)",
+    ),
+    (
+        HEAD,
+        '[mission]\nrequire = [ { kpi = "parts_out", max = inf } ]\n',
+        "8: mission.require[0].max: got inf (expected a finite number)",
+    ),
+    (
+        HEAD,
+        '[mission]\nrequire = [ { kpi = "parts_out", max = 1e300 } ]\n',
+        "8: mission.require[0].max: got 1e+300 (expected a value <= 1000000000000000)",
+    ),
+    # faults are validated as a scenario's [[faults]] are: the key at fault is named
+    (
+        HEAD,
+        '[[fault_sets]]\nname = "f"\nfaults = [\n  { kind = "station-breakdown", target = "cells/m1", at = "1h",'
+        ' duration = "5m", colour = 1 },\n]\n',
+        "10: fault_sets[0].faults[0].colour: unknown key (expected one of: at, count, duration, every, kind, name,"
+        " params, target, trigger)",
+    ),
+    (
+        HEAD,
+        '[[fault_sets]]\nname = "f"\nfaults = [\n  { kind = "station-breakdown", target = "cells/m1", duration = "5m" },\n]\n',
+        "10: fault_sets[0].faults[0].at: no start given (expected `at`, `every` or `trigger`)",
+    ),
+    (
+        HEAD,
+        '[[fault_sets]]\nname = "f"\nfaults = [\n  { kind = "station-breakdown", target = "cells/m1", at = "1h",'
+        ' duration = "5m", params = { x = 1 } },\n]\n',
+        "10: fault_sets[0].faults[0].params.x: unknown key (expected one of: crew, policy, server)",
+    ),
+    (
+        HEAD,
+        '[[fault_sets]]\nname = "f"\nfaults = 3\n',
+        "9: fault_sets[0].faults: got 3 (expected a list of fault tables)",
+    ),
+    (
+        HEAD,
+        '[[factors]]\nname = "n"\nkey = "stations..[x"\nvalues = [1]\n',
+        "9: factors[0].key: malformed key path (expected names separated by dots, [index])",
+    ),
     (
         HEAD.replace('name = "c"', "name = c"),
         "",
@@ -160,6 +224,8 @@ def test_bad_campaign_files(
             "--until: got 'soon' (expected a duration such as '90s', '5m', '2h', '1d', '1h30m' or seconds)",
         ),
         (["--replications", "0"], "--replications: got 0 (expected a whole number >= 1)"),
+        (["--replications", "10001"], "--replications: got 10001 (expected at most 10000)"),
+        (["--until", "40000d"], "--until: got '40000d' (expected at most 100 years)"),
         (["--workers", "0"], "--workers: got 0 (expected a whole number >= 1)"),
         (["--scheduler", "localhost"], "--scheduler: got 'localhost' (expected an address such as tcp://HOST:PORT)"),
     ],
@@ -191,4 +257,11 @@ def test_fault_targets_must_exist_in_the_scenario(tmp_path: Path) -> None:
         load_campaign(_write(tmp_path, body))
     assert str(err.value).startswith(
         f"{tmp_path / 'c.toml'}:10: fault_sets[0].faults[0].target: 'cells/robot*' matches no station"
+    )
+
+
+def test_campaign_reference_is_up_to_date() -> None:
+    """docs/campaigns.md's key reference and bounds are generated from the campaign file's models."""
+    assert update_file(ROOT / "docs" / "campaigns.md", check=True), (
+        "docs/campaigns.md is out of date: python -m factory.campaign.docgen docs/campaigns.md"
     )
