@@ -16,6 +16,7 @@ import enum
 import sys
 import types
 import typing
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal, Union, get_args, get_origin
 
@@ -48,7 +49,7 @@ from .product import ProductConfig
 from .schema import DEFAULT_KINDS, ResultsConfig, ScenarioMeta
 from .urpp import UrppScenarioConfig
 
-__all__ = ["BEGIN", "END", "render_reference", "update_file"]
+__all__ = ["BEGIN", "END", "model_table", "render_reference", "update_file"]
 
 BEGIN = "<!-- BEGIN GENERATED KEY REFERENCE (python -m factory.scenario.docgen docs/scenarios.md) -->"
 END = "<!-- END GENERATED KEY REFERENCE -->"
@@ -155,6 +156,12 @@ def _table(model: type[Config], title: str, intro: str = "") -> list[str]:
     return out
 
 
+def model_table(model: type[Config], title: str, intro: str = "") -> list[str]:
+    """The Markdown lines of one table's reference: a heading, a line of introduction
+    (``intro`` or the model's docstring) and a row per key (type, unit, default, meaning)."""
+    return _table(model, title, intro)
+
+
 def render_reference() -> str:
     """The generated key reference (Markdown)."""
     lines: list[str] = [BEGIN, "", "## Key reference", ""]
@@ -210,14 +217,23 @@ def render_reference() -> str:
     return "\n".join(lines) + "\n"
 
 
-def update_file(path: Path, check: bool = False) -> bool:
-    """Rewrite the generated part of ``path``; with ``check``, only compare. True if up to date."""
+def update_file(
+    path: Path,
+    check: bool = False,
+    *,
+    render: Callable[[], str] = render_reference,
+    begin: str = BEGIN,
+    end: str = END,
+) -> bool:
+    """Rewrite the generated part of ``path`` (between ``begin`` and ``end``, as ``render``
+    makes it; by default the scenario key reference); with ``check``, only compare.
+    True if up to date."""
     text = path.read_text(encoding="utf-8")
-    if BEGIN not in text or END not in text:
+    if begin not in text or end not in text:
         raise SystemExit(f"{path}: markers not found")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    new = head + render_reference().rstrip("\n") + tail
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    new = head + render().rstrip("\n") + tail
     if new == text:
         return True
     if not check:
