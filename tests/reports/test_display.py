@@ -93,3 +93,12 @@ def test_counts_stay_exact_and_missing_values_are_marked() -> None:
     # no absolute floor for plain numbers (tiny probabilities), only relative to their column
     assert display_number(1e-15, "number") == "1e-15"
     assert display_number(1e-15, "number", scale=2.0) == "0"
+
+
+def test_the_html_tables_show_numbers_rounded_too() -> None:
+    from factory.reports.html_page import table_html
+
+    t = pd.DataFrame({"station": ["m1"], "mean_wait_s": [7.98e-16], "starved_share": [0.25], "servers": [2]})
+    page = table_html(t, "stations")
+    cells = [c.split(">", 1)[1] for c in page.split("<td")[1:]]
+    assert [c.split("<", 1)[0] for c in cells] == ["m1", "0", "25.0", "2"]
