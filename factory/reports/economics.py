@@ -35,9 +35,10 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +51,7 @@ __all__ = [
     "annualize",
     "default_macrs_class",
     "downtime_cost",
+    "economics_kpis",
     "internal_rate_of_return",
     "macrs_rates",
     "net_present_value",
@@ -360,3 +362,65 @@ def annualize(amount_in_window: float, window_s: float, operating_hours_per_year
     if operating_hours_per_year < 0:
         raise ValueError(f"operating_hours_per_year must be >= 0, got {operating_hours_per_year!r}")
     return float(amount_in_window * operating_hours_per_year * 3600.0 / window_s)
+
+
+def economics_kpis(params: Mapping[str, Any], kpis: Mapping[str, Any], span_s: float) -> dict[str, Any]:
+    """A run's economics KPIs: the investment of a scenario's ``[economics]`` table valued with
+    the run's throughput and downtime, per year (the window scaled to a year of operating hours).
+
+    Args:
+        params: the ``[economics]`` table's fields (summary.json ``economics``; see
+            docs/scenarios.md): ``investment`` ($), ``life_years``, ``depreciation``,
+            ``macrs_class_years``, ``salvage`` ($), ``labor_rate`` and ``upkeep_rate`` ($/h),
+            ``workers_displaced``, ``shifts_per_day``, ``hours_per_shift`` (h),
+            ``days_per_year``, ``value_per_unit`` ($), ``baseline_per_hour`` (units/h),
+            ``downtime_cost_per_minute`` ($/min), ``discount_rate`` and ``tax_rate``.
+        kpis: the run's ``throughput_per_hour`` and ``down_minutes`` (station-minutes down).
+        span_s: the observation window, s.
+
+    Returns:
+        ``annual_labor``, ``annual_upkeep``, ``annual_depreciation``, ``annual_extra_value``
+        (``(throughput - baseline_per_hour) x value_per_unit`` per hour, per year),
+        ``annual_downtime_cost`` (station-minutes down per hour x ``downtime_cost_per_minute``,
+        per year), ``annual_savings`` ($/yr), ``roi_percent``, ``payback_years``, ``npv`` ($) and
+        ``irr`` (per year).
+
+    >>> params = {"investment": 72000, "life_years": 8, "depreciation": "straight", "macrs_class_years": None,
+    ...           "salvage": 0.0, "labor_rate": 20.0, "workers_displaced": 1.0, "upkeep_rate": 6.0,
+    ...           "shifts_per_day": 1, "hours_per_shift": 8.0, "days_per_year": 250.0, "value_per_unit": 0.0,
+    ...           "baseline_per_hour": 0.0, "downtime_cost_per_minute": 0.0, "discount_rate": 0.1, "tax_rate": 0.0}
+    >>> k = economics_kpis(params, {"throughput_per_hour": 10.0, "down_minutes": 0.0}, 3600.0)
+    >>> k["annual_savings"], round(k["roi_percent"], 2)
+    (19000.0, 26.39)
+    """
+    hours_per_day = float(params["shifts_per_day"] * params["hours_per_shift"])
+    hours_per_year = hours_per_day * params["days_per_year"]
+    extra_per_hour = (float(kpis["throughput_per_hour"]) - params["baseline_per_hour"]) * params["value_per_unit"]
+    down_per_hour = float(kpis["down_minutes"]) * 3600.0 / span_s if span_s > 0 else 0.0
+    robot = RobotInvestment(
+        investment=params["investment"],
+        life_years=params["life_years"],
+        labor_rate=params["labor_rate"],
+        upkeep_rate=params["upkeep_rate"],
+        hours_per_day=hours_per_day,
+        days_per_year=params["days_per_year"],
+        workers_displaced=params["workers_displaced"],
+        depreciation=params["depreciation"],
+        macrs_class_years=params["macrs_class_years"],
+        salvage=params["salvage"],
+        extra_annual_savings=extra_per_hour * hours_per_year if math.isfinite(extra_per_hour) else 0.0,
+        annual_downtime_cost=down_per_hour * hours_per_year * params["downtime_cost_per_minute"],
+    )
+    discount, tax = params["discount_rate"], params["tax_rate"]
+    return {
+        "annual_labor": robot.annual_labor,
+        "annual_upkeep": robot.annual_upkeep,
+        "annual_depreciation": robot.annual_depreciation,
+        "annual_extra_value": robot.extra_annual_savings,
+        "annual_downtime_cost": robot.annual_downtime_cost,
+        "annual_savings": robot.annual_savings,
+        "roi_percent": robot.roi_percent,
+        "payback_years": robot.payback_years,
+        "npv": robot.npv(discount, tax),
+        "irr": robot.irr(tax),
+    }

@@ -4,8 +4,13 @@
   when and how it left) and the recorder's time-weighted WIP, and returns
   throughput, counts, WIP and lead times over the observation window
   ``[warmup_s, until_s)``.
+* :func:`line_wip` reads the time-weighted WIP of the window (and the WIP at its
+  start and end) from the line's rows of the time series.
 * :func:`station_table` turns the raw per-station accumulations (seconds in
-  each state, queue integrals, wait sums) into shares and means.
+  each state, queue integrals, wait sums) into shares and means;
+  :func:`down_minutes` sums the station-minutes down from it.
+* :func:`capacity_kpis` names the line's capacity and bottleneck from the
+  capacity table.
 
 Lead time comes from per-part timestamps; WIP from the time-weighted count.
 Neither is derived from the other, so Little's law is a real check.
@@ -24,8 +29,11 @@ __all__ = [
     "SHARE_COLUMNS",
     "STATES",
     "STATION_COLUMNS",
+    "capacity_kpis",
+    "down_minutes",
     "fault_kpis",
     "line_kpis",
+    "line_wip",
     "message_kpis",
     "message_summary",
     "station_table",
@@ -134,6 +142,65 @@ def line_kpis(
         "observed_s": float(span),
     }
     return kpis
+
+
+def line_wip(timeseries: pd.DataFrame, warmup_s: float, until_s: float) -> tuple[float, int, int]:
+    """``(wip_mean, wip_start, wip_end)`` of the window from the line's rows of the time series.
+
+    ``wip_mean`` is the time-weighted mean number of parts in the system over the window
+    ``[warmup_s, until_s]`` (each interval's ``wip_mean`` times its length, summed over the
+    intervals that end after ``warmup_s``, over ``until_s - warmup_s``: the recorder's
+    time-weighted count, so it equals the mean it keeps up to rounding); ``wip_start`` the ``wip`` at the end of
+    the warm-up (0 without one) and ``wip_end`` the ``wip`` at the end of the run. The end
+    of the warm-up is always an interval boundary (docs/results.md).
+
+    >>> ts = pd.DataFrame({"time_s": [10.0, 10.0, 30.0, 30.0], "interval_s": [10.0, 10.0, 20.0, 20.0],
+    ...                    "entity": "line", "metric": ["wip", "wip_mean", "wip", "wip_mean"],
+    ...                    "value": [2.0, 1.5, 4.0, 3.0]})
+    >>> line_wip(ts, warmup_s=10.0, until_s=30.0)
+    (3.0, 2, 4)
+
+    Raises:
+        ValueError: the table has no line rows, or none at the end of the warm-up.
+    """
+    line = timeseries[timeseries["entity"] == "line"]
+    time_s = line["time_s"].to_numpy(dtype=float)
+    metric = line["metric"].to_numpy()
+    value = line["value"].to_numpy(dtype=float)
+    level = metric == "wip"
+    if not level.any():
+        raise ValueError("the time series has no line wip rows")
+    means = (metric == "wip_mean") & (time_s > warmup_s)
+    area = float((value[means] * line["interval_s"].to_numpy(dtype=float)[means]).sum())
+    wip_mean = area / (until_s - warmup_s) if until_s > warmup_s else 0.0
+    start = 0
+    if warmup_s > 0:
+        at = level & (time_s == warmup_s)
+        if not at.any():
+            raise ValueError(f"the time series has no line wip row at the end of the warm-up ({warmup_s:g} s)")
+        start = int(value[at][0])
+    last = np.flatnonzero(level)[np.argmax(time_s[level])]
+    return wip_mean, start, int(value[last])
+
+
+def down_minutes(stations: pd.DataFrame, span_s: float) -> float:
+    """Station-minutes down (failed or waiting for repair) in the window: the down share of
+    every station times its servers and the window (``span_s``, s), min."""
+    if stations.empty or "down_share" not in stations:
+        return 0.0
+    down = stations["down_share"].fillna(0.0) * stations["servers"].astype(float) * span_s / 60.0
+    return float(down.sum())
+
+
+def capacity_kpis(capacity: pd.DataFrame) -> dict[str, Any]:
+    """``line_capacity_per_hour`` and ``bottleneck`` from the capacity table (one row per
+    station of the main flow: ``station``, ``time_per_unit_s``, ``capacity_per_hour``): the
+    station needing the most time per unit (the first of equals); none for an empty table."""
+    if capacity.empty:
+        return {}
+    rows = capacity.to_dict(orient="records")
+    worst = max(rows, key=lambda r: r["time_per_unit_s"])
+    return {"line_capacity_per_hour": float(worst["capacity_per_hour"]), "bottleneck": str(worst["station"])}
 
 
 def wip_integral_from_parts(parts: pd.DataFrame, warmup_s: float, until_s: float) -> float:
