@@ -46,10 +46,10 @@ from .atomic import write_text_atomic, write_with
 from .cells.feeders import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
 from .faults.spec import FaultSpec
-from .reports.economics import RobotInvestment
-from .reports.kpis import MESSAGE_COLUMNS, fault_kpis, line_kpis, message_kpis, message_summary, station_table
-from .reports.oee import line_oee
-from .reports.orders import order_backlog, order_kpis, quality_kpis
+from .reports.economics import economics_kpis as _economics_kpis
+from .reports.kpis import MESSAGE_COLUMNS, down_minutes, message_summary, station_table
+from .reports.orders import order_backlog
+from .reports.results import RunTables, live_kpis, run_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
 from .scenario.check import check_faults
@@ -57,6 +57,7 @@ from .scenario.economics import EconomicsConfig
 from .scenario.errors import ScenarioError, format_path
 from .scenario.loader import load
 from .scenario.schema import Scenario
+from .scenario.urpp import URPP_COLUMNS
 from .sim.recorder import EVENT_LEVELS
 from .sim.simulation import Simulation
 from .sim.timeparse import parse_duration
@@ -133,6 +134,9 @@ class RunResult:
     feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
     faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
     injections: list[str] = field(default_factory=list)
+    urpp: pd.DataFrame | None = None
+    economics: dict[str, Any] | None = None
+    live: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
     _digest: str = ""
 
@@ -160,6 +164,8 @@ class RunResult:
                 "digest": self._digest,
                 "kpis": self.kpis,
                 "model": self.model,
+                "economics": self.economics,
+                "live": self.live,
                 "events_processed": self.events_processed,
                 "events_logged": self.events_logged,
                 "events_kept": self.event_level,
@@ -174,20 +180,25 @@ class RunResult:
     def save(self, out_dir: str | os.PathLike[str]) -> Path:
         """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
         parts.parquet, components.parquet, messages.parquet, computers.csv,
-        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite, and
-        injections.jsonl after live injection or a replay) into ``out_dir``.
-        Each file is written atomically and summary.json last, so a folder with
-        summary.json is complete."""
+        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite with an
+        MES, urpp.parquet with a URPP, and injections.jsonl after live injection or
+        a replay) into ``out_dir``. Each file is written atomically and summary.json
+        last, so a folder with summary.json is complete. Numbers are written exactly
+        (floats as their shortest round-trip text), so
+        :func:`factory.reports.recompute_kpis` gives every KPI again from the folder."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        write_with(out / "stations.csv", lambda p: self.stations.to_csv(p, float_format="%.10g"))
+        write_with(out / "stations.csv", lambda p: self.stations.to_csv(p))
         write_with(out / "timeseries.parquet", lambda p: self.timeseries.to_parquet(p, index=False))
         write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
         write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
         write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
         write_with(out / "components.parquet", lambda p: self.components.to_parquet(p, index=False))
         write_with(out / "orders.csv", lambda p: self.orders.to_csv(p, index=False))
-        write_with(out / "capacity.csv", lambda p: self.capacity.to_csv(p, index=False, float_format="%.10g"))
+        write_with(out / "capacity.csv", lambda p: self.capacity.to_csv(p, index=False))
+        if self.urpp is not None:
+            urpp = self.urpp
+            write_with(out / "urpp.parquet", lambda p: urpp.to_parquet(p, index=False))
         if self.mes_path is not None:
             src = self.mes_path
             write_with(out / "mes.sqlite", lambda p: _copy(src, p))
@@ -196,7 +207,7 @@ class RunResult:
             self.mes_path = str(out / "mes.sqlite")
         write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
         write_with(out / "feeders.csv", lambda p: self.feeders.to_csv(p, index=False))
-        write_with(out / "faults.csv", lambda p: self.faults.to_csv(p, index=False, float_format="%.10g"))
+        write_with(out / "faults.csv", lambda p: self.faults.to_csv(p, index=False))
         if self.injections:
             text = "\n".join(self.injections) + "\n"
             write_text_atomic(out / "injections.jsonl", text)
@@ -361,19 +372,21 @@ def run(
         sim.finish()
         wall = time.perf_counter() - t0
         result = _result(model, scn, root_seed, until_s, warmup_s, wall)
+        # the counters of the live features (summary.json ``live``); their KPIs come from them
+        # and the journal (injections.jsonl) by reports.live_kpis, as recompute_kpis does
         if live is not None:
             result.injections = live.journal_lines()
-            result.kpis["injections_applied"] = live.n_applied
-            result.kpis["injections_malformed"] = live.n_malformed
-            result.kpis["injections_target_refused"] = live.n_refused
+            result.live["injections_malformed"] = live.n_malformed
+            result.live["injections_target_refused"] = live.n_refused
         if plan is not None:
-            result.kpis["agents"] = len(plan.agents)
-            result.kpis["agents_lost"] = len(plan.lost())
-            result.kpis["agent_window_s"] = plan.window_s
-            result.kpis["agent_windows"] = plan.n_busy
-            result.kpis["agent_requests"] = sum(link.n_requests for link in plan.links.values())
+            result.live["agents"] = len(plan.agents)
+            result.live["agents_lost"] = len(plan.lost())
+            result.live["agent_window_s"] = plan.window_s
+            result.live["agent_windows"] = plan.n_busy
+            result.live["agent_requests"] = sum(link.n_requests for link in plan.links.values())
         if model.bus is not None and hasattr(model.bus, "n_refused"):
-            result.kpis["injections_refused"] = model.bus.n_refused
+            result.live["injections_refused"] = model.bus.n_refused
+        result.kpis.update(live_kpis(result.live, result.injections))
         return result
     finally:
         if plan is not None:
@@ -407,27 +420,20 @@ def _fault_specs(scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]]) ->
 
 
 def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: float, wall: float) -> RunResult:
+    """The run's result tables, as the components hand them over, and the KPIs computed from
+    them (:func:`factory.reports.run_kpis`, the function that recomputes them from a folder)."""
     sim = model.sim
     rec = sim.recorder
     parts = pd.DataFrame(rec.parts.as_dict())
     parts = parts.astype({"id": "int64", "entered_s": "float64", "left_s": "float64"})
-    kpis = line_kpis(
-        parts,
-        warmup_s=warmup_s,
-        until_s=until_s,
-        wip_mean=rec.wip.mean(),
-        wip_start=rec.wip_at_warmup if warmup_s > 0 else 0,
-        wip_end=len(rec.live),
-    )
     messages = pd.DataFrame(model.bus.columns() if model.bus else {}, columns=list(MESSAGE_COLUMNS))
     messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
-    kpis.update(message_kpis(messages, warmup_s, until_s))
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
     feeders = pd.DataFrame(
-        [f.stats() for n in model.nodes.values() for f in getattr(n, "feeders", {}).values()],
+        [row for n in model.nodes.values() for row in n.feeder_rows()],
         columns=list(FEEDER_COLUMNS),
     )
-    orders = pd.DataFrame([row for c in model.computers.values() for row in getattr(c, "table", list)()])
+    orders = pd.DataFrame([row for c in model.computers.values() for row in c.order_rows()])
     faults = pd.DataFrame(model.faults.table() if model.faults else [], columns=list(FAULT_COLUMNS))
     faults = faults.astype(
         {
@@ -438,31 +444,17 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
             "detected_s": "float64",
         }
     )
-    kpis.update(fault_kpis(faults, warmup_s, until_s))
-    kpis.update(quality_kpis(parts, warmup_s, until_s))
-    if not orders.empty:
-        kpis.update(order_kpis(orders, parts, warmup_s, until_s))
-    cap_rows = capacity_table(scn)
-    capacity = pd.DataFrame(cap_rows)
-    if cap_rows:
-        worst = max(cap_rows, key=lambda r: r["time_per_unit_s"])
-        kpis["line_capacity_per_hour"] = float(worst["capacity_per_hour"])
-        kpis["bottleneck"] = str(worst["station"])
-    if scn.product is not None:
-        kpis[f"{scn.product.unit}s_per_hour"] = kpis["throughput_per_hour"]
-    mes_path = next((c.database() for c in model.computers.values() if hasattr(c, "database")), None)
+    capacity = pd.DataFrame(capacity_table(scn))
+    mes_path = next((path for c in model.computers.values() if (path := c.database_file()) is not None), None)
     components = pd.DataFrame(rec.components.as_dict()).astype(
         {"time_s": "float64", "qty": "int64", "defects": "int64", "into": "int64"}
     )
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
-    kpis["down_minutes"] = down_minutes(stations, until_s - warmup_s)
-    equipment = "servers" in stations and bool((stations["servers"] > 0).any())
-    kpis["line_oee"] = line_oee(stations)["oee"] if equipment else math.nan
-    if scn.economics is not None:
-        kpis.update(economics_kpis(scn.economics, kpis, until_s - warmup_s))
+    urpp = None
     if model.urpp is not None:
-        kpis.update(model.urpp.kpis(warmup_s))
+        urpp = pd.DataFrame(model.urpp.table(), columns=list(URPP_COLUMNS))
+        urpp = urpp.astype({"id": "int64", "node": "int64", "time_s": "float64", "latency_s": "float64"})
     events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
     events = events.astype({"time_s": "float64", "part": "int64"})
     ts = pd.DataFrame(rec.series)
@@ -487,6 +479,23 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         ts = pd.concat([ts, backlog[list(ts.columns)]], ignore_index=True)
     ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
     ts["state"] = ts["state"].astype("string")
+    block = _model_block(model, scn)
+    economics = scn.economics.model_dump(mode="json") if scn.economics is not None else None
+    tables = RunTables(
+        until_s=until_s,
+        warmup_s=warmup_s,
+        parts=parts,
+        timeseries=ts,
+        stations=stations,
+        messages=messages,
+        faults=faults,
+        orders=orders,
+        capacity=capacity,
+        urpp=urpp,
+        unit=block["unit"],
+        economics=economics,
+    )
+    kpis = run_kpis(tables)
     provenance = {
         "versions": _versions(),
         "scenario_sha256": scn.sha256,
@@ -515,59 +524,25 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         faults=faults,
         orders=orders,
         capacity=capacity,
-        model=_model_block(model, scn),
+        model=block,
         mes_path=mes_path,
+        urpp=urpp,
+        economics=economics,
         provenance=provenance,
         _digest=rec.digest(),
     )
 
 
-def down_minutes(stations: pd.DataFrame, span_s: float) -> float:
-    """Station-minutes down (failed or waiting for repair) in the window: the down share of
-    every station times its servers and the window, min."""
-    if stations.empty or "down_share" not in stations:
-        return 0.0
-    down = stations["down_share"].fillna(0.0) * stations["servers"].astype(float) * span_s / 60.0
-    return float(down.sum())
-
-
 def economics_kpis(cfg: EconomicsConfig, kpis: dict[str, Any], span_s: float) -> dict[str, Any]:
     """The investment of ``cfg`` valued with the run's throughput and downtime (per year:
-    the window scaled to the operating hours of a year)."""
-    hours_per_year = cfg.hours_per_day * cfg.days_per_year
-    extra_per_hour = (float(kpis["throughput_per_hour"]) - cfg.baseline_per_hour) * cfg.value_per_unit
-    down_per_hour = float(kpis["down_minutes"]) * 3600.0 / span_s if span_s > 0 else 0.0
-    robot = RobotInvestment(
-        investment=cfg.investment,
-        life_years=cfg.life_years,
-        labor_rate=cfg.labor_rate,
-        upkeep_rate=cfg.upkeep_rate,
-        hours_per_day=cfg.hours_per_day,
-        days_per_year=cfg.days_per_year,
-        workers_displaced=cfg.workers_displaced,
-        depreciation=cfg.depreciation,
-        macrs_class_years=cfg.macrs_class_years,
-        salvage=cfg.salvage,
-        extra_annual_savings=extra_per_hour * hours_per_year if math.isfinite(extra_per_hour) else 0.0,
-        annual_downtime_cost=down_per_hour * hours_per_year * cfg.downtime_cost_per_minute,
-    )
-    return {
-        "annual_labor": robot.annual_labor,
-        "annual_upkeep": robot.annual_upkeep,
-        "annual_depreciation": robot.annual_depreciation,
-        "annual_extra_value": robot.extra_annual_savings,
-        "annual_downtime_cost": robot.annual_downtime_cost,
-        "annual_savings": robot.annual_savings,
-        "roi_percent": robot.roi_percent,
-        "payback_years": robot.payback_years,
-        "npv": robot.npv(cfg.discount_rate, cfg.tax_rate),
-        "irr": robot.irr(cfg.tax_rate),
-    }
+    the window scaled to the operating hours of a year); see
+    :func:`factory.reports.economics.economics_kpis`."""
+    return _economics_kpis(cfg.model_dump(mode="json"), kpis, span_s)
 
 
 def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
     """What the model is made of (summary.json ``model``)."""
-    kinds = [getattr(cfg, "kind", "") for _, _, cfg in scn.nodes()]
+    kinds = [node.kind for node in model.nodes.values()]
     product = scn.product
     parts = max((product.parts_per_unit(v) for v in product.variants()), default=0) if product else None
     return {
@@ -580,6 +555,7 @@ def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
         "controllers": len(model.computers),
         "parts_per_unit": parts,
         "variants": len(product.variants()) if product else None,
+        "unit": product.unit if product else None,
     }
 
 

@@ -150,6 +150,9 @@ class Asrs(EquipmentNode):
             self.n_out += 1
             server.part = None
 
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        return [f.stats() for f in self.feeders.values()]
+
     def raw_stats(self) -> dict[str, Any]:
         row = super().raw_stats()
         row["pallets_free"] = len(self.free_pallets)

@@ -215,6 +215,11 @@ class Node:
             return area(), inlet.wait_sum, inlet.wait_n  # type: ignore[union-attr]
         return math.nan, math.nan, 0
 
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        """Hook: the rows of the feeders table (feeders.csv, :data:`~factory.cells.feeders.FEEDER_COLUMNS`)
+        of the node's component feeders; none by default (nodes with feeders override it)."""
+        return []
+
     def raw_stats(self) -> dict[str, Any]:
         """Raw accumulations since the warm-up, for ``reports.station_table``."""
         area, wait_sum, wait_n = self.queue_stats()

@@ -205,6 +205,9 @@ class Placer(EquipmentNode):
                 self.n_out += 1
             server.part = None
 
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        return [f.stats() for f in self.feeders.values()]
+
     def raw_stats(self) -> dict[str, Any]:
         row = super().raw_stats()
         row["placed"] = self.n_placed

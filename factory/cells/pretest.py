@@ -146,6 +146,9 @@ class Pretest(EquipmentNode):
             else:
                 rec.component(part, lot, 1, bad, "scrapped", -1, self.path)
 
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        return [f.stats() for f in self.feeders.values()]
+
     def raw_stats(self) -> dict[str, Any]:
         row = super().raw_stats()
         for k, v in self.outcomes.items():

@@ -225,6 +225,18 @@ class Computer(DeviceController):
     def on_restart(self, down_since: float) -> None:
         """Hook: the computer is back after being down since ``down_since`` (seconds)."""
 
+    # -- results (collected by factory.run into the result tables) ------------
+    def order_rows(self) -> list[dict[str, Any]]:
+        """Hook: the rows of the orders table (orders.csv, docs/results.md) of the customer
+        orders this computer keeps; none by default (the shop-floor computer keeps them)."""
+        return []
+
+    def database_file(self) -> str | None:
+        """Hook: the file of the database this computer keeps, committed and closed (call it
+        once, after the run; factory.run saves it as mes.sqlite); None by default (the MES
+        keeps one)."""
+        return None
+
     def stats(self) -> dict[str, Any]:
         """A row of the computers table."""
         return {

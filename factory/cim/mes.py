@@ -173,7 +173,7 @@ class MesComputer(Computer):
                 rows.clear()
         self._n_buffered = 0
 
-    def database(self) -> str:
+    def database_file(self) -> str:
         """Commit and close the database; its (temporary) file."""
         if self.db is not None:
             self._write()

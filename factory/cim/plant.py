@@ -276,7 +276,7 @@ class ShopFloorComputer(Computer):
         if self.config.mes is not None:
             self.send(self.config.mes, release)
 
-    def table(self) -> list[dict[str, Any]]:
+    def order_rows(self) -> list[dict[str, Any]]:
         """One row per order (the orders table)."""
         return [
             {

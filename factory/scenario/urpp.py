@@ -18,17 +18,16 @@ URPP's diagnosis holds faulty (:meth:`UrppMotion.alarms`). With ``hosts`` the UR
 also replaces the hardware of fault-tolerant computers of the control system (the
 MES, the supervisor): each runs on a replica group of URPP nodes
 (:class:`factory.urpp.replicas.ReplicaGroup`) and crashes while the group has lost
-its majority. Its KPIs (``urpp_*``) go into summary.json: cycles by outcome,
-diagnosis events, and the latency of the control cycles and of the messages in its
-network.
+its majority. It hands over its results as a table (:meth:`UrppMotion.table`, saved as
+``urpp.parquet``): its control cycles, the messages in its network and the diagnosis's
+detections and reconfigurations; :func:`factory.reports.urpp.urpp_kpis` computes the KPIs
+(``urpp_*``) of summary.json from it.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import numpy as np
 import simpy
 from pydantic import Field
 
@@ -41,7 +40,7 @@ from ..urpp.diagnosis import Diagnosis, DiagnosisConfig
 from ..urpp.programs import CycleOutcome, UrppComputer
 from ..urpp.replicas import node_fault_specs
 
-__all__ = ["URPP_KPIS", "UrppMotion", "UrppScenarioConfig"]
+__all__ = ["URPP_COLUMNS", "UrppMotion", "UrppScenarioConfig"]
 
 
 class UrppScenarioConfig(UrppConfig):
@@ -61,23 +60,9 @@ class UrppScenarioConfig(UrppConfig):
     )
 
 
-#: The KPIs a run with a URPP reports.
-URPP_KPIS = (
-    "urpp_cycles",
-    "urpp_agreed_correct",
-    "urpp_agreed_wrong",
-    "urpp_no_majority",
-    "urpp_deadline_miss",
-    "urpp_latency_p50_s",
-    "urpp_latency_p99_s",
-    "urpp_network_latency_p50_s",
-    "urpp_network_latency_p99_s",
-    "urpp_detections",
-    "urpp_false_accusations",
-    "urpp_reconfigurations",
-    "urpp_detection_latency_mean_s",
-    "urpp_reconfiguration_mean_s",
-)
+#: Columns of the URPP's table (``urpp.parquet``): one row per record; docs/results.md and
+#: :mod:`factory.reports.urpp`, which computes the ``urpp_*`` KPIs from it.
+URPP_COLUMNS = ("record", "id", "node", "time_s", "latency_s", "outcome")
 
 
 class UrppMotion:
@@ -121,37 +106,21 @@ class UrppMotion:
             return []
         return [("urpp-node-declared", f"urpp/node/{j}") for j in sorted(self.diagnosis.declared)]
 
-    def kpis(self, warmup_s: float) -> dict[str, Any]:
-        """The ``urpp_*`` KPIs over the cycles started in the window."""
-        outs = [o for o in self.outcomes if o.started_s >= warmup_s]
-        lat = np.array([o.latency_s for o in outs if math.isfinite(o.latency_s)], dtype=float)
-        count = {k: sum(o.outcome == k for o in outs) for k in ("agreed-correct", "agreed-wrong")}
-        count |= {k: sum(o.outcome == k for o in outs) for k in ("no-majority", "deadline-miss")}
+    def table(self) -> dict[str, list[Any]]:
+        """The URPP's table (:data:`URPP_COLUMNS`, by column) at the end of the run: its control
+        cycles, the messages of its network, and the diagnosis's detections (their latency as
+        agreed by the end) and reconfigurations."""
+        rows: list[tuple[str, int, int, float, float, str]] = [
+            ("cycle", o.request_id, -1, o.started_s, o.latency_s, o.outcome) for o in self.outcomes
+        ]
+        for r in self.computer.network.records:
+            status = "delivered" if r.delivered else "lost" if r.lost else "in-flight"
+            rows.append(("message", r.id, r.src, r.sent_s, r.latency_s, status))
         diag = self.diagnosis
-        net = np.array(
-            [r.latency_s for r in self.computer.network.records if r.sent_s >= warmup_s and r.delivered],
-            dtype=float,
-        )
-        return {
-            "urpp_cycles": len(outs),
-            "urpp_agreed_correct": count["agreed-correct"],
-            "urpp_agreed_wrong": count["agreed-wrong"],
-            "urpp_no_majority": count["no-majority"],
-            "urpp_deadline_miss": count["deadline-miss"],
-            "urpp_latency_p50_s": float(np.percentile(lat, 50)) if len(lat) else math.nan,
-            "urpp_latency_p99_s": float(np.percentile(lat, 99)) if len(lat) else math.nan,
-            "urpp_network_latency_p50_s": float(np.percentile(net, 50)) if len(net) else math.nan,
-            "urpp_network_latency_p99_s": float(np.percentile(net, 99)) if len(net) else math.nan,
-            "urpp_detections": len(diag.detections) if diag is not None else 0,
-            "urpp_false_accusations": diag.false_accusations if diag is not None else 0,
-            "urpp_reconfigurations": len(diag.reconfigurations) if diag is not None else 0,
-            "urpp_detection_latency_mean_s": _mean(
-                [diag.detection_latency_s(d) for d in diag.detections] if diag is not None else []
-            ),
-            "urpp_reconfiguration_mean_s": _mean([r.time_s for r in diag.reconfigurations] if diag is not None else []),
-        }
-
-
-def _mean(values: list[float]) -> float:
-    finite = [v for v in values if math.isfinite(v)]
-    return float(np.mean(finite)) if finite else math.nan
+        if diag is not None:
+            for d in diag.detections:
+                verdict = "false-accusation" if d.false_accusation else "fault"
+                rows.append(("detection", d.round, d.node, d.first_s, diag.detection_latency_s(d), verdict))
+            for c in diag.reconfigurations:
+                rows.append(("reconfiguration", c.version, c.node, c.decided_s, c.time_s, c.action))
+        return {name: [row[i] for row in rows] for i, name in enumerate(URPP_COLUMNS)}
