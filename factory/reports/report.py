@@ -47,6 +47,7 @@ from .campaign import (
     mission_reliability,
 )
 from .oee import line_oee, oee_bottleneck, oee_table, oee_waterfall
+from .results import recompute_kpis
 from .statistics import mser, mser_warmup, paired_comparison, replications_needed, summarize
 from .tables import (
     MAX_TEXT_ROWS,
@@ -301,7 +302,6 @@ def _load_run(folder: Path) -> RunReport:
         if not (folder / name).is_file():
             raise ReportError(f"{folder / name}: missing (a run folder needs summary.json and {', '.join(_RUN_FILES)})")
     until_s, warmup_s = float(summary["until_s"]), float(summary["warmup_s"])
-    kpis = dict(summary["kpis"] or {})
 
     def read_stations(p: Path) -> pd.DataFrame:
         df = pd.read_csv(p)
@@ -314,6 +314,7 @@ def _load_run(folder: Path) -> RunReport:
     timeseries = _read(folder / "timeseries.parquet", pd.read_parquet)
     events = _read(folder / "events.parquet", pd.read_parquet)
     parts = _read(folder / "parts.parquet", pd.read_parquet)
+    kpis = _compute(folder, "the KPIs from the result tables", lambda: recompute_kpis(folder))
     notes: list[str] = []
 
     states = _compute(folder, "station states (stations.csv)", lambda: _states_table(stations))
