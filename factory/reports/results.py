@@ -78,6 +78,9 @@ READ_COLUMNS: dict[str, tuple[str, ...]] = {
     "urpp.parquet": ("record", "time_s", "latency_s", "outcome"),
 }
 
+#: The tables that are empty (no rows, no columns) in runs without orders or capacity rows.
+_MAY_BE_EMPTY = ("orders.csv", "capacity.csv")
+
 #: What summary.json must carry besides the KPIs (``model.unit`` too).
 _SUMMARY_KEYS = ("until_s", "warmup_s", "model", "economics", "live")
 
@@ -170,6 +173,10 @@ def _read(path: Path, reader: Callable[[Path], pd.DataFrame], optional: bool = F
     try:
         table = reader(path)
     except pd.errors.EmptyDataError:
+        if path.name not in _MAY_BE_EMPTY:
+            raise ResultsError(
+                f"{path}: empty (expected a table with the columns {', '.join(READ_COLUMNS[path.name])})"
+            ) from None
         return pd.DataFrame()
     except Exception as exc:  # any unreadable file is one line naming it
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -177,7 +184,7 @@ def _read(path: Path, reader: Callable[[Path], pd.DataFrame], optional: bool = F
     needed = READ_COLUMNS.get(path.name, ())
     columns = set(table.columns) | ({table.index.name} if table.index.name else set())
     missing = [c for c in needed if c not in columns]
-    if missing and not (table.empty and path.name in ("orders.csv", "capacity.csv")):
+    if missing and not (table.empty and path.name in _MAY_BE_EMPTY):
         raise ResultsError(f"{path}: no column {missing[0]!r} (the KPIs read {', '.join(needed)})")
     return table
 
