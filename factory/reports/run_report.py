@@ -22,6 +22,7 @@ from .availability import availability_table
 from .bottleneck import bottleneck_shares, state_intervals
 from .folder import ReportError, compute, read_file, read_json
 from .oee import line_oee, oee_bottleneck, oee_table, oee_waterfall
+from .results import recompute_kpis
 from .statistics import mser, mser_warmup
 from .tables import STATE_COLUMNS, unit_of
 
@@ -176,7 +177,6 @@ def load_run_folder(folder: Path) -> RunReport:
         if not (folder / name).is_file():
             raise ReportError(f"{folder / name}: missing (a run folder needs summary.json and {', '.join(RUN_FILES)})")
     until_s, warmup_s = float(summary["until_s"]), float(summary["warmup_s"])
-    kpis = dict(summary["kpis"] or {})
 
     def read_stations(p: Path) -> pd.DataFrame:
         df = pd.read_csv(p)
@@ -189,6 +189,7 @@ def load_run_folder(folder: Path) -> RunReport:
     timeseries = read_file(folder / "timeseries.parquet", pd.read_parquet)
     events = read_file(folder / "events.parquet", pd.read_parquet)
     parts = read_file(folder / "parts.parquet", pd.read_parquet)
+    kpis = compute(folder, "the KPIs from the result tables", lambda: recompute_kpis(folder))
     notes: list[str] = []
 
     states = compute(folder, "station states (stations.csv)", lambda: _states_table(stations))

@@ -216,6 +216,11 @@ class Node:
         stats = self.inlet.queue_stats() if self.inlet is not None else None
         return stats if stats is not None else (math.nan, math.nan, 0)
 
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        """The rows of the feeders table (feeders.csv, :data:`~factory.cells.feeding.components.FEEDER_COLUMNS`)
+        of the node's component feeders; none for a node without equipment."""
+        return []
+
     def raw_stats(self) -> dict[str, Any]:
         """Raw accumulations since the warm-up, for ``reports.station_table``."""
         area, wait_sum, wait_n = self.queue_stats()
@@ -287,6 +292,9 @@ class EquipmentNode(Node):
         #: Defect opportunities an operation adds to the part (``opportunities``), for DPMO.
         self.opportunities = equipment.opportunities if equipment is not None else 0
         self._setup = setup.sampler(sim.stream(f"{self.path}/setup")) if setup is not None else None
+
+    def feeder_rows(self) -> list[dict[str, Any]]:
+        return [f.stats() for f in self.feeders.values()]
 
     def scrap(self, part: Part, reason: str) -> None:
         """Remove ``part`` from the system as scrap, and tell the controller."""
