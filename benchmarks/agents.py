@@ -1,8 +1,9 @@
 """The Bandit shift with cell controllers in agent processes, against one process, in one run.
 
 ``factory.run(scenarios/bandit.toml, seed=1, until="8h", events="none")`` three
-ways, taking turns: ``bus="local"``; ``bus="zenoh"``; and ``bus="zenoh"`` with
-every cell controller of the line run by ``--agents`` agent processes
+ways, taking turns: ``bus="local"``; ``bus="zenoh"``; and
+``bus=ZenohTransport(listen=..., agents=...)`` with every cell controller of the
+line run by ``--agents`` agent processes
 (``factory agent``, started here, connected to the run's hub on a private unix
 socket). All of it twice: as the scenario is (instantaneous local I/O: the
 agents run in lock-step), and with a fieldbus latency on every cell controller
@@ -28,7 +29,7 @@ from typing import Any
 
 import factory
 import factory.agents
-from factory.network.zenoh_bus import ZenohOptions, private_endpoint
+from factory.network.zenoh_bus import ZenohTransport, private_endpoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from line_vs_simpy import machine_facts
@@ -57,9 +58,7 @@ def _with_agents(n: int, until: str, overrides: list[str]) -> tuple[Any, float]:
             seed=1,
             until=until,
             events="none",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=endpoint),
-            agents=plan,
+            bus=ZenohTransport(listen=endpoint, agents=plan),
             overrides=overrides,
         )
     finally:

@@ -1,7 +1,10 @@
 """Controllers in other processes: ``factory run --agent`` and ``factory agent``.
 
-A run with ``agents={"a1": ["c-f1", "c-f2"], ...}`` (CLI: ``--agent a1=c-f1,c-f2``,
-zenoh bus only) does not run those cell controllers itself: the agent process
+A run over ``ZenohTransport(listen=..., agents={"a1": ["c-f1", "c-f2"], ...})`` (CLI:
+``--bus zenoh --zenoh-listen ENDPOINT --agent a1=c-f1,c-f2``; any transport whose
+:meth:`~factory.network.transport.Transport.agents` names them, its bus giving the
+hub: :meth:`~factory.network.bus.Bus.agent_hub`) does not run those cell controllers
+itself: the agent process
 ``a1`` (``factory agent --connect ENDPOINT --name a1``) does, in its own SimPy
 environment, connected to the run's zenoh hub. The kernel waits for every agent
 to connect (their liveliness tokens), tells each what to build (the scenario
@@ -28,7 +31,8 @@ from .cim.computers import CimContext, Computer, ComputerConfig
 from .cim.remote import AgentLink, AgentLost, RemoteComputer, WindowedEnvironment
 from .faults.registry import FAULT_KINDS
 from .faults.spec import FaultSpec, matches
-from .network.agent_channel import AgentHub, connect_agent
+from .network.agent_channel import connect_agent
+from .network.transport import AgentHost
 from .scenario.build import RemoteFactory, build, run_key
 from .scenario.loader import load
 from .scenario.schema import Scenario
@@ -119,7 +123,7 @@ class AgentPlan:
     reply_s: float = 60.0
     window_s: float = 0.0
     links: dict[str, AgentLink] = field(default_factory=dict)
-    hub: AgentHub | None = None
+    hub: AgentHost | None = None
     #: Windows opened, and windows in which at least one agent ran.
     n_windows: int = 0
     n_busy: int = 0
@@ -144,10 +148,7 @@ class AgentPlan:
         link = self.links.get(agent)
         if link is None:
             if self.hub is None:
-                session = getattr(ctx.bus, "hub", None)
-                if session is None:
-                    raise ValueError("agents need the zenoh bus (bus='zenoh')")
-                self.hub = AgentHub(session, str(self.hello["run"]))
+                self.hub = ctx.bus.agent_hub()  # TransportError if the bus hosts no agents
             link = AgentLink(
                 self.sim,
                 agent,

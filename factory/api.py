@@ -34,7 +34,7 @@ import shutil
 import tempfile
 import time
 import weakref
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,7 +45,11 @@ from ._version import __version__
 from .atomic import write_text_atomic, write_with
 from .cells.feeders import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
+from .faults.live import LiveFaultOptions
 from .faults.spec import FaultSpec
+from .network.bus import Bus
+from .network.topology import PlantNetwork
+from .network.transport import TRANSPORTS, Transport, TransportError, transport_of
 from .reports.economics import RobotInvestment
 from .reports.kpis import MESSAGE_COLUMNS, fault_kpis, line_kpis, message_kpis, message_summary, station_table
 from .reports.oee import line_oee
@@ -70,8 +74,8 @@ _DEPENDENCIES = ("simpy", "numpy", "pandas", "networkx", "pyarrow", "pydantic", 
 
 EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
 
-#: The message buses ``run`` knows.
-BUSES = ("local", "zenoh")
+#: The transports ``run`` knows, by name (``bus="local"``): :data:`factory.network.TRANSPORTS`.
+BUSES = TRANSPORTS
 
 
 def default_interval(until_s: float) -> float:
@@ -213,19 +217,13 @@ def run(
     seed: int | None = None,
     until: float | str | None = None,
     warmup: float | str | None = None,
-    bus: str = "local",
+    bus: Transport | str = "local",
     events: str | None = None,
     overrides: Sequence[str] = (),
     faults: Sequence[FaultSpec | dict[str, Any]] = (),
     progress: ProgressCallback | None = None,
-    zenoh: Any = None,
     on_model: Callable[[Model], None] | None = None,
-    allow_inject: bool = False,
-    replay: str | os.PathLike[str] | None = None,
-    pace: float | None = None,
-    poll_s: float = 1.0,
-    agents: Mapping[str, Sequence[str]] | None = None,
-    agent_connect_s: float = 60.0,
+    live: LiveFaultOptions | None = None,
 ) -> RunResult:
     """Build and run a scenario; return its :class:`RunResult`.
 
@@ -234,29 +232,26 @@ def run(
         seed: root seed (default: the scenario's ``seed``).
         until: horizon, seconds or a duration string (default: the scenario's).
         warmup: end of the warm-up (default: the scenario's).
-        bus: message bus of the controllers: ``"local"`` (the simulated plant network) or
-            ``"zenoh"`` (the same timing, the bytes over Eclipse Zenoh; same digest).
-        zenoh: :class:`factory.network.zenoh_bus.ZenohOptions` of the zenoh bus
-            (default: a private unix socket, no scouting).
-        on_model: called with the built model before the run starts.
-        allow_inject: apply faults published on the run's injection key (zenoh bus only),
-            at poll instants every ``poll_s`` simulated seconds, journaled (``injections``).
-        replay: a journal (injections.jsonl of an earlier run): apply its faults at the
-            same instants instead; the run has the same digest as the journaled one.
-        pace: hold the run to this many simulated seconds per wall second (to watch, to inject).
-        poll_s: poll period of live or replayed injections, simulated seconds.
-        agents: cell controllers run by agent processes (``factory agent``), by agent
-            name: ``{"a1": ["c-f1", "c-f2"]}`` (zenoh bus only; same digest, see
-            :mod:`factory.agents`).
-        agent_connect_s: wall-clock seconds to wait for the agents to connect.
+        bus: the transport of the controllers' messages (:mod:`factory.network.transport`),
+            or the name of a registered one with its default options: ``"local"`` (the
+            simulated plant network) or ``"zenoh"`` (the same timing, the bytes over Eclipse
+            Zenoh; same digest). ``ZenohTransport(listen=..., allow_inject=True,
+            agents={"a1": ["c-f1"]})`` also takes faults published from outside (applied at
+            poll instants, journaled in ``injections``) and leaves cell controllers to agent
+            processes (``factory agent``; same digest, see :mod:`factory.agents`).
         events: events kept: ``none``, ``summary`` or ``full`` (default: the scenario's).
         overrides: ``key.path=value`` changes, applied when ``scenario`` is a path.
         faults: more faults, scheduled after the scenario's own ``[[faults]]`` (specs, or
             tables in the scenario's ``[[faults]]`` format, validated the same way).
         progress: called as ``progress(now_s, until_s)`` during the run.
+        on_model: called with the built model before the run starts.
+        live: faults during the run on any transport: a journal to replay, a pace, the
+            poll period (:class:`~factory.faults.live.LiveFaultOptions`).
 
     Raises:
         factory.ScenarioError: an invalid scenario file or override.
+        factory.network.TransportError: agents the scenario cannot give to them (a
+            ``ValueError``).
         ValueError: an invalid argument.
     """
     if isinstance(scenario, Scenario):
@@ -265,8 +260,8 @@ def run(
         scn = scenario
     else:
         scn = load(scenario, overrides)
-    if bus not in BUSES:
-        raise ValueError(f"bus {bus!r} is not available (expected one of: {', '.join(BUSES)})")
+    transport = transport_of(bus)
+    options = live if live is not None else LiveFaultOptions()
     root_seed = scn.meta.seed if seed is None else seed
     if isinstance(root_seed, bool) or not isinstance(root_seed, int) or root_seed < 0:
         raise ValueError(f"seed must be a whole number >= 0, got {root_seed!r}")
@@ -282,56 +277,56 @@ def run(
     interval = scn.results.interval or default_interval(until_s)
     extra = _fault_specs(scn, faults)
 
+    request = transport.agents()
     windows = 0.0
-    if agents:
-        from .agents import window_of
+    checked: dict[str, list[str]] = {}
+    if request is not None:
+        from .agents import check_agent_faults, check_agents, window_of
 
-        windows = window_of(scn, agents)
+        if scn.path.startswith("<"):
+            raise ValueError("agents build the scenario from its file: pass the scenario's path")
+        try:
+            checked = check_agents(scn, request.cells)
+        except ValueError as exc:
+            raise TransportError(str(exc), "agents") from None
+        windows = window_of(scn, checked)
+        if windows > 0:
+            try:
+                check_agent_faults(scn.faults, checked, f"{scn.path}: faults")
+                check_agent_faults(extra, checked, "faults")
+            except ValueError as exc:
+                raise TransportError(str(exc)) from None
     if windows > 0:
         from .cim.remote import WindowedEnvironment
 
         sim = Simulation(root_seed, events=level, env=WindowedEnvironment())
     else:
         sim = Simulation(root_seed, events=level)
-    factory_of_bus = None
-    made: list[Any] = []  # the bus, to close it also when the build fails
-    if bus == "zenoh":
-        from .network.zenoh_bus import ZenohBus, ZenohOptions
+    made: list[Bus] = []  # the bus, to close it also when the build fails
 
-        options = zenoh if zenoh is not None else ZenohOptions()
+    def open_bus(sim: Simulation, network: PlantNetwork, run: str) -> Bus:
+        made.append(transport.open(sim, network, run))
+        return made[-1]
 
-        def factory_of_bus(sim: Simulation, network: Any, run: str) -> Any:
-            made.append(ZenohBus(sim, network, run, options))
-            return made[-1]
-
-    if allow_inject and bus != "zenoh":
-        raise ValueError("allow_inject needs the zenoh bus (injections arrive over zenoh)")
     journal = None
-    if replay is not None:
+    poll_s = options.poll_s
+    if options.replay is not None:
         from .faults.live import load_journal
 
-        poll_s, journal = load_journal(replay)
+        poll_s, journal = load_journal(options.replay)
     plan = None
-    if agents:
-        from .agents import AgentPlan, check_agent_faults, check_agents, hello_of
+    if request is not None:
+        from .agents import AgentPlan, hello_of
 
-        if bus != "zenoh":
-            raise ValueError("agents need the zenoh bus (bus='zenoh'): they connect to its hub")
-        if scn.path.startswith("<"):
-            raise ValueError("agents build the scenario from its file: pass the scenario's path")
-        checked = check_agents(scn, agents)
-        if windows > 0:
-            check_agent_faults(scn.faults, checked, f"{scn.path}: faults")
-            check_agent_faults(extra, checked, "faults")
         plan = AgentPlan(
             sim,
             checked,
             hello_of(scn, root_seed, overrides),
-            connect_s=agent_connect_s,
+            connect_s=request.connect_s,
             window_s=windows,
         )
     try:
-        model = build(scn, sim, bus=factory_of_bus, faults=extra, remote=plan.factories() if plan else None)
+        model = build(scn, sim, bus=open_bus, faults=extra, remote=plan.factories() if plan else None)
     except BaseException:
         if plan is not None:
             plan.close()
@@ -339,8 +334,9 @@ def run(
             made_bus.close()
         raise
     try:
-        live = None
-        if allow_inject or journal is not None or pace is not None:
+        injections = None
+        inject = transport.accepts_injections()
+        if inject or options.active:
             from .faults.live import LiveFaults
 
             def validate(table: dict[str, Any]) -> FaultSpec:
@@ -349,9 +345,9 @@ def run(
                 except ScenarioError as exc:
                     raise ValueError(f"{exc.field}: {exc.message}") from None
 
-            live = LiveFaults(sim, model.injector(), validate, poll_s=poll_s, replay=journal, pace=pace)
-            if allow_inject and model.bus is not None:
-                model.bus.on_inject = live.offer  # type: ignore[attr-defined]
+            injections = LiveFaults(sim, model.injector(), validate, poll_s=poll_s, replay=journal, pace=options.pace)
+            if inject and model.bus is not None:
+                model.bus.take_injections(injections.offer)
         if on_model is not None:
             on_model(model)
         if plan is not None:
@@ -361,19 +357,19 @@ def run(
         sim.finish()
         wall = time.perf_counter() - t0
         result = _result(model, scn, root_seed, until_s, warmup_s, wall)
-        if live is not None:
-            result.injections = live.journal_lines()
-            result.kpis["injections_applied"] = live.n_applied
-            result.kpis["injections_malformed"] = live.n_malformed
-            result.kpis["injections_target_refused"] = live.n_refused
+        if injections is not None:
+            result.injections = injections.journal_lines()
+            result.kpis["injections_applied"] = injections.n_applied
+            result.kpis["injections_malformed"] = injections.n_malformed
+            result.kpis["injections_target_refused"] = injections.n_refused
         if plan is not None:
             result.kpis["agents"] = len(plan.agents)
             result.kpis["agents_lost"] = len(plan.lost())
             result.kpis["agent_window_s"] = plan.window_s
             result.kpis["agent_windows"] = plan.n_busy
             result.kpis["agent_requests"] = sum(link.n_requests for link in plan.links.values())
-        if model.bus is not None and hasattr(model.bus, "n_refused"):
-            result.kpis["injections_refused"] = model.bus.n_refused
+        if model.bus is not None:
+            result.kpis.update(model.bus.kpis())
         return result
     finally:
         if plan is not None:

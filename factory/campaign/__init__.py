@@ -7,7 +7,7 @@
 
 The campaign file format is documented in :mod:`factory.campaign.spec`, the
 result folder in :mod:`factory.campaign.store`, the backends and retries in
-:mod:`factory.campaign.runner`, the command in :mod:`factory.campaign.command`.
+:mod:`factory.campaign.runner`, the command in :mod:`factory.cli.campaign`.
 """
 
 from .replication import Task, run_replication

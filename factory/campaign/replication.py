@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from ..network.transport import Transport
 from .spec import Campaign, Condition, DesignPoint, render_value
 
 __all__ = ["FIXED_COLUMNS", "Task", "failed_row", "run_replication", "task_for", "worker_init"]
@@ -45,6 +46,8 @@ class Task:
     overrides: tuple[str, ...]
     faults: tuple[dict[str, Any], ...]
     mission: tuple[Condition, ...]
+    #: The transport of the run's messages (picklable: shipped to the worker).
+    bus: Transport | str = "local"
 
     @property
     def key(self) -> tuple[int, int]:
@@ -52,8 +55,8 @@ class Task:
         return (self.point_index, self.replication)
 
 
-def task_for(campaign: Campaign, point: DesignPoint, replication: int) -> Task:
-    """The task of ``point`` at replication ``replication`` of ``campaign``."""
+def task_for(campaign: Campaign, point: DesignPoint, replication: int, bus: Transport | str = "local") -> Task:
+    """The task of ``point`` at replication ``replication`` of ``campaign``, its messages over ``bus``."""
     return Task(
         point=point.name,
         point_index=point.index,
@@ -67,6 +70,7 @@ def task_for(campaign: Campaign, point: DesignPoint, replication: int) -> Task:
         overrides=point.overrides,
         faults=point.faults,
         mission=campaign.mission,
+        bus=bus,
     )
 
 
@@ -140,6 +144,7 @@ def run_replication(task: Task) -> dict[str, Any]:
             overrides=list(task.overrides),
             events="none",
             faults=[dict(f) for f in task.faults],
+            bus=task.bus,
         )
     except Exception as exc:
         wall = time.perf_counter() - t0

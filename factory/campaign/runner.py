@@ -41,6 +41,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..network.transport import Transport, TransportError, transport_of
 from .replication import FIXED_COLUMNS, RUN_COLUMNS, Task, failed_row, run_replication, task_for, worker_init
 from .spec import Campaign, CampaignError, load_campaign
 from .store import ResultStore
@@ -68,6 +69,7 @@ def run_campaign(
     until: float | str | None = None,
     only: str | None = None,
     progress: Progress | None = None,
+    bus: Transport | str = "local",
 ) -> pd.DataFrame:
     """Run the campaign file ``path``; return one row per (design point, replication).
 
@@ -80,6 +82,11 @@ def run_campaign(
         until: replace the file's ``until`` (seconds or a duration).
         only: ``POINT:REP`` (one pair) or ``POINT`` (its replications), POINT by name or index.
         progress: called as ``progress(done, total)``.
+        bus: the transport of every replication's messages (a name: its default options).
+            A campaign may use a transport whose
+            :meth:`~factory.network.transport.Transport.check_campaign` passes: ``local``,
+            and ``zenoh`` with a private socket per run (no ``listen``), no injection and
+            no agents (nobody watches a replication; the digests are the local ones).
 
     Returns:
         The rows sorted by (point_index, replication): point, point_index, fault_set,
@@ -93,8 +100,15 @@ def run_campaign(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise CampaignError("--workers", 0, "", f"got {workers!r} (expected a whole number >= 1)")
+    try:
+        transport = transport_of(bus)
+        transport.check_campaign()
+    except TransportError as exc:
+        raise CampaignError("--bus", 0, "", f"{transport.name}: {exc}") from None
+    except ValueError as exc:
+        raise CampaignError("--bus", 0, "", str(exc)) from None
     campaign = load_campaign(path, replications=replications, until=until)
-    tasks = [task_for(campaign, p, r) for p, r in campaign.select(only)]
+    tasks = [task_for(campaign, p, r, transport) for p, r in campaign.select(only)]
     client = _connect(scheduler) if scheduler is not None else None
     try:
         store = ResultStore.open(out, campaign) if out is not None else None

@@ -16,16 +16,23 @@ schema rejects, a target that matches nothing — is logged and counted
 
 With ``pace`` (simulated seconds per wall second) the poll also holds the
 simulation back to that pace, so a person (or a test) can watch and inject.
+
+``factory.run(..., live=LiveFaultOptions(...))`` takes the replay, the pace and the
+poll period as one :class:`LiveFaultOptions`, whatever the transport; faults
+arrive from outside only over a transport that accepts them
+(:meth:`~factory.network.transport.Transport.accepts_injections`).
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import threading
 import time
 from collections.abc import Callable, Generator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +42,7 @@ from ..sim.simulation import Simulation
 from .injector import FaultError, FaultInjector
 from .spec import FaultSpec
 
-__all__ = ["JOURNAL_FORMAT", "JournalError", "LiveFaults", "load_journal"]
+__all__ = ["JOURNAL_FORMAT", "JournalError", "LiveFaultOptions", "LiveFaults", "load_journal"]
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +54,45 @@ Validate = Callable[[dict[str, Any]], FaultSpec]
 
 class JournalError(ValueError):
     """A journal file that cannot be replayed (the message names the file and line)."""
+
+
+@dataclass(frozen=True)
+class LiveFaultOptions:
+    """Faults during a run, on any transport: a replayed journal, a pace, the poll period.
+
+    Attributes:
+        replay: a journal (the ``injections.jsonl`` of an earlier run): apply its faults
+            at the same instants; the run has the digest of the journaled one (the
+            journal's poll period replaces ``poll_s``).
+        pace: hold the run to this many simulated seconds per wall second (to watch, to
+            inject); None: as fast as it goes.
+        poll_s: poll period of live or replayed injections, simulated seconds.
+
+    >>> LiveFaultOptions(pace=60.0).pace
+    60.0
+    >>> LiveFaultOptions(poll_s=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: poll_s: got 0 (expected simulated seconds > 0)
+    """
+
+    replay: str | os.PathLike[str] | None = None
+    pace: float | None = None
+    poll_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, unit in (("pace", "simulated seconds per wall second"), ("poll_s", "simulated seconds")):
+            value = getattr(self, name)
+            if value is None and name == "pace":
+                continue
+            ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+            if not ok:
+                raise ValueError(f"{name}: got {value!r} (expected {unit} > 0)")
+
+    @property
+    def active(self) -> bool:
+        """Whether the run needs the poll process (a journal to replay or a pace to keep)."""
+        return self.replay is not None or self.pace is not None
 
 
 def load_journal(path: str | os.PathLike[str]) -> tuple[float, list[dict[str, Any]]]:

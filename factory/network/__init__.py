@@ -1,4 +1,4 @@
-"""Messages, the bus and the plant network.
+"""Messages, the bus, its transports and the plant network.
 
 ``network`` imports ``sim`` and ``config`` only: controllers (``cim``) and the
 URPP use it; devices never do (a cell controller commands its own devices
@@ -30,11 +30,24 @@ from .messages import (
     register_message,
 )
 from .topology import AreaConfig, Link, LinkConfig, NetworkConfig, OutageConfig, PlantNetwork, Transfer
+from .transport import (
+    TRANSPORTS,
+    AgentRequest,
+    LocalTransport,
+    Transport,
+    TransportError,
+    TransportOptions,
+    register_transport,
+    transport_of,
+)
+from .zenoh_bus import ZenohOptions, ZenohTransport
 
 __all__ = [
     "HEADER_BYTES",
     "MESSAGE_TYPES",
+    "TRANSPORTS",
     "Ack",
+    "AgentRequest",
     "Alarm",
     "AreaConfig",
     "Bus",
@@ -49,6 +62,7 @@ __all__ = [
     "Link",
     "LinkConfig",
     "LocalBus",
+    "LocalTransport",
     "MaterialRequest",
     "Message",
     "MessageError",
@@ -64,7 +78,14 @@ __all__ = [
     "QualityResult",
     "StatusReport",
     "Transfer",
+    "Transport",
+    "TransportError",
+    "TransportOptions",
     "WorkOrderRelease",
+    "ZenohOptions",
+    "ZenohTransport",
     "decode",
     "register_message",
+    "register_transport",
+    "transport_of",
 ]

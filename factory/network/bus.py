@@ -14,6 +14,12 @@ can replace :class:`LocalBus` with bit-identical results.
 :class:`LocalBus` moves the bytes through the simulated :class:`PlantNetwork`
 (latency, bandwidth, cut links); without a network every delivery takes a fixed
 ``latency_s``.
+
+A :class:`~factory.network.transport.Transport` opens the bus of a run; besides
+:meth:`Bus.transport`, a bus has four hooks with defaults for what only some
+transports do: where it listens (:meth:`Bus.listening_on`), its own KPIs
+(:meth:`Bus.kpis`), faults published from outside (:meth:`Bus.take_injections`)
+and the hub of agent processes (:meth:`Bus.agent_hub`).
 """
 
 from __future__ import annotations
@@ -21,13 +27,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import simpy
 
 from ..sim.simulation import Simulation
 from .messages import Message, decode, shareable
 from .topology import PlantNetwork
+from .transport import TransportError
+
+if TYPE_CHECKING:
+    from .transport import AgentHost
 
 __all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord", "Posted"]
 
@@ -266,6 +276,28 @@ class Bus:
 
     def close(self) -> None:
         """Release what the transport holds (sessions, sockets); the default holds nothing."""
+
+    # -- what only some transports do ------------------------------------------
+    def listening_on(self) -> str | None:
+        """Where this bus listens for tools and agents from outside (an endpoint such as
+        ``tcp/127.0.0.1:7447``), or None (default): nowhere."""
+        return None
+
+    def kpis(self) -> dict[str, Any]:
+        """The transport's own KPIs of the run (added to ``RunResult.kpis``); default none."""
+        return {}
+
+    def take_injections(self, offer: Callable[[bytes], object]) -> None:
+        """Hand every fault published from outside to ``offer`` (bytes of a JSON table; see
+        :class:`~factory.faults.live.LiveFaults`), also those that came before. Only a bus
+        whose transport :meth:`~factory.network.transport.Transport.accepts_injections`
+        is asked; the default refuses."""
+        raise TransportError(f"{type(self).__name__} receives no injections from outside")
+
+    def agent_hub(self) -> AgentHost:
+        """The hub agent processes of this run connect to (a bus whose transport has
+        :meth:`~factory.network.transport.Transport.agents` overrides it); the default refuses."""
+        raise TransportError(f"{type(self).__name__} cannot host agent processes (bus='zenoh' can)")
 
     # -- results -------------------------------------------------------------
     def columns(self) -> dict[str, list[Any]]:

@@ -41,33 +41,45 @@ a running number) on ``factory/<run>/@telemetry`` with congestion control
 running number), it never slows the simulation.
 
 **Injection.** The hub subscribes to ``factory/<run>/@inject`` (and to
-``factory/@inject``, for whichever run the hub serves); what arrives is handed to :attr:`ZenohBus.on_inject` (see
-:mod:`factory.faults.live`), or refused and logged when injection is not allowed.
+``factory/@inject``, for whichever run the hub serves); what arrives is handed to
+the taker given to :meth:`ZenohBus.take_injections` (see :mod:`factory.faults.live`),
+or refused, counted (``injections_refused``) and logged when injection is not allowed.
+
+:class:`ZenohTransport` is the registered transport ``zenoh`` that opens this bus
+(see :mod:`factory.network.transport`).
 """
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import json
 import logging
 import os
+import re
 import secrets
 import tempfile
 import threading
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
+from typing import Annotated, Any, ClassVar
 
+from pydantic import Field, PlainValidator
+
+from ..config import PositiveSeconds, Seconds, config_error
 from ..sim.simulation import Simulation
+from .agent_channel import AgentHub
 from .bus import Bus, Header, MessageRecord
 from .topology import BACKBONE, PlantNetwork
+from .transport import AgentRequest, Transport, TransportError, TransportOptions, register_transport
 
 __all__ = [
     "INJECT_KEY",
     "TELEMETRY_KEY",
     "ZenohBus",
     "ZenohOptions",
+    "ZenohTransport",
     "attachment",
     "attachment_key",
     "client_config",
@@ -126,24 +138,50 @@ def private_endpoint() -> str:
     return f"unixsock-stream/{path}"
 
 
-@dataclass(frozen=True)
-class ZenohOptions:
-    """How the zenoh bus connects.
+_ENDPOINT = re.compile(r"^[A-Za-z0-9_-]+/\S+$")
 
-    Attributes:
-        listen: endpoint the hub listens on (default: a private unix socket, see
-            :func:`private_endpoint`); e.g. ``tcp/127.0.0.1:7447``.
-        config_file: a zenoh configuration file for the hub (JSON5); the bus still
-            switches scouting off unless the file turns it on explicitly.
-        allow_inject: accept faults published on the injection key.
-        wait_s: wall-clock seconds to wait for a message zenoh has not delivered
-            when the simulation needs it, before the run fails.
+
+def _endpoint(value: Any) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str) or not _ENDPOINT.match(value):
+        raise config_error(
+            f"{value!r} is not a zenoh endpoint (expected <protocol>/<address>,"
+            " e.g. tcp/127.0.0.1:7447 or unixsock-stream//tmp/f.sock)"
+        )
+    return value
+
+
+class ZenohOptions(TransportOptions):
+    """Options of the zenoh transport (how the zenoh bus connects, and its agents).
+
+    >>> ZenohOptions().listen is None, ZenohOptions(wait_s="1m").wait_s
+    (True, 60.0)
     """
 
-    listen: str | None = None
-    config_file: str | None = None
-    allow_inject: bool = False
-    wait_s: float = 30.0
+    doc_title = "zenoh transport"
+
+    listen: Annotated[str | None, PlainValidator(_endpoint)] = Field(
+        None,
+        description="Endpoint the hub listens on, e.g. `tcp/127.0.0.1:7447` (default: a private unix socket,"
+        " see `private_endpoint`).",
+    )
+    config_file: str | None = Field(
+        None,
+        description="A zenoh configuration file for the hub (JSON5); scouting stays off unless it turns it on.",
+    )
+    allow_inject: bool = Field(False, description="Apply faults published on the run's injection key.")
+    wait_s: PositiveSeconds = Field(
+        30.0,
+        description="Wall-clock seconds to wait for a message zenoh has not delivered when the simulation needs"
+        " it, before the run fails.",
+    )
+    agents: dict[str, list[str]] = Field(
+        default_factory=dict,
+        description="Cell controllers run by agent processes (`factory agent`), by agent name:"
+        ' `{"a1": ["c-f1", "c-f2"]}` (same digest; see `factory.agents`).',
+    )
+    agent_connect_s: Seconds = Field(60.0, description="Wall-clock seconds to wait for the agents to connect.")
 
 
 def _base_config(mode: str, config_file: str | None = None) -> Any:
@@ -177,10 +215,11 @@ class ZenohBus(Bus):
         import zenoh
 
         super().__init__(sim, run)
+        self.hub: Any = None  # the router session (set below)
         self.network = network
         self.options = options or ZenohOptions()
-        self.endpoint = self.options.listen or private_endpoint()
-        self._on_inject: Callable[[bytes], None] | None = None
+        self._endpoint = self.options.listen or private_endpoint()
+        self._on_inject: Callable[[bytes], object] | None = None
         self._early: list[bytes] = []  # injections that came before anyone took them
         self._inject_lock = threading.Lock()
         self.n_refused = 0
@@ -199,12 +238,12 @@ class ZenohBus(Bus):
         self._publishers: dict[tuple[str, str, str], Any] = {}
         self._closed = False
         hub_conf = _base_config("router", self.options.config_file)
-        hub_conf.insert_json5("listen/endpoints", json.dumps([self.endpoint]))
+        hub_conf.insert_json5("listen/endpoints", json.dumps([self._endpoint]))
         self.hub = zenoh.open(hub_conf)
         try:
             areas = [*sorted(network.config.areas), BACKBONE]
             for area in areas:
-                session = zenoh.open(client_config(self.endpoint))
+                session = zenoh.open(client_config(self._endpoint))
                 self._sessions[area] = session
                 key = f"factory/{run}/{area}/**"
                 # samples wait in zenoh's own queue until the simulation takes them (no Python
@@ -216,13 +255,13 @@ class ZenohBus(Bus):
             # whether a watcher is subscribed: kept by zenoh's matching listener (not asked per delivery)
             self._watched = False
             self._subscribers.append(self._telemetry.declare_matching_listener(self._matching))
-            self._watched = bool(self._telemetry.matching_status.matching)  # type: ignore[attr-defined]
+            self._watched = bool(self._telemetry.matching_status.matching)
             for key in (INJECT_KEY.format(run=run), "factory/@inject"):
                 self._subscribers.append(self.hub.declare_subscriber(key, self._injection))
         except BaseException:
             self.close()
             raise
-        log.info("zenoh bus of run %s listening on %s", run, self.endpoint)
+        log.info("zenoh bus of run %s listening on %s", run, self._endpoint)
 
     # -- zenoh threads -------------------------------------------------------
     def _matching(self, status: Any) -> None:
@@ -252,20 +291,14 @@ class ZenohBus(Bus):
                 take(sample)
                 sample = fifo.try_recv()
 
-    @property
-    def on_inject(self) -> Callable[[bytes], None] | None:
-        """Called with the bytes of each injection that arrives (set by the fault framework);
-        injections that arrive before it is set are kept and handed over when it is."""
-        return self._on_inject
-
-    @on_inject.setter
-    def on_inject(self, take: Callable[[bytes], None] | None) -> None:
+    def take_injections(self, offer: Callable[[bytes], object]) -> None:
+        """Hand the bytes of each injection that arrives to ``offer`` (the fault framework's);
+        injections that arrived before are handed over now."""
         with self._inject_lock:
-            self._on_inject = take
+            self._on_inject = offer
             early, self._early = self._early, []
-        if take is not None:
-            for data in early:
-                take(data)
+        for data in early:
+            offer(data)
 
     def _injection(self, sample: Any) -> None:
         data = sample.payload.to_bytes()
@@ -367,6 +400,19 @@ class ZenohBus(Bus):
             }
             self._telemetry.put(json.dumps(line, separators=(",", ":")))
 
+    # -- what the zenoh transport offers -------------------------------------
+    def listening_on(self) -> str:
+        """The endpoint of the hub (``watch``, ``inject`` and agents connect there)."""
+        return self._endpoint
+
+    def kpis(self) -> dict[str, Any]:
+        """``injections_refused``: injections that arrived while injection was not allowed."""
+        return {"injections_refused": self.n_refused}
+
+    def agent_hub(self) -> AgentHub:
+        """The kernel's end of the agents' channels, on the hub session."""
+        return AgentHub(self.hub, self.run)
+
     # -- life cycle ----------------------------------------------------------
     def close(self) -> None:
         """Undeclare everything and close every session (idempotent)."""
@@ -380,12 +426,134 @@ class ZenohBus(Bus):
                 log.debug("zenoh: undeclare failed", exc_info=True)
         for session in self._sessions.values():
             session.close()
-        hub = getattr(self, "hub", None)
-        if hub is not None:
-            hub.close()
+        if self.hub is not None:
+            self.hub.close()
 
     def __enter__(self) -> ZenohBus:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+@register_transport
+class ZenohTransport(Transport):
+    """The zenoh transport: the run's messages over Eclipse Zenoh (:class:`ZenohBus`), the
+    timing of the simulated plant network (same digest as ``local``); faults injected from
+    outside (``allow_inject``) and cell controllers in agent processes (``agents``).
+
+    >>> t = ZenohTransport(listen="tcp/127.0.0.1:7447", agents={"a1": ["c-f1"]})
+    >>> t.agents().cells, t.accepts_injections()
+    ({'a1': ['c-f1']}, False)
+    >>> ZenohTransport(listen="EP")
+    Traceback (most recent call last):
+    ...
+    factory.network.transport.TransportError: listen: 'EP' is not a zenoh endpoint (expected <protocol>/<address>, \
+e.g. tcp/127.0.0.1:7447 or unixsock-stream//tmp/f.sock)
+    """
+
+    name = "zenoh"
+    description = "the bytes over Eclipse Zenoh; same digest"
+    options_type = ZenohOptions
+    options: ZenohOptions
+    flags: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "listen": "--zenoh-listen",
+            "config_file": "--zenoh-config",
+            "agents": "--agent",
+            "agent_connect_s": "--agent-wait",
+        }
+    )
+
+    def open(self, sim: Simulation, network: PlantNetwork, run: str) -> ZenohBus:
+        return ZenohBus(sim, network, run, self.options)
+
+    def accepts_injections(self) -> bool:
+        return self.options.allow_inject
+
+    def agents(self) -> AgentRequest | None:
+        if not self.options.agents:
+            return None
+        return AgentRequest(self.options.agents, self.options.agent_connect_s)
+
+    def check_campaign(self) -> None:
+        """A campaign's runs each listen on a private socket of their own, with no injection
+        and no agents (nobody watches a replication)."""
+        for option in ("listen", "allow_inject", "agents"):
+            if getattr(self.options, option):
+                raise TransportError("a campaign's replications cannot use it (leave it out)", option)
+
+    # -- the command line ----------------------------------------------------
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--zenoh-listen",
+            metavar="ENDPOINT",
+            default=None,
+            help="endpoint the zenoh hub listens on (default: a private unix socket), e.g. tcp/127.0.0.1:7447",
+        )
+        parser.add_argument(
+            "--zenoh-config", metavar="FILE", default=None, help="a zenoh configuration file for the hub"
+        )
+        parser.add_argument("--allow-inject", action="store_true", help="apply faults published with `factory inject`")
+        parser.add_argument(
+            "--agent",
+            dest="agents",
+            action="append",
+            default=[],
+            metavar="NAME=CELL[,CELL...]",
+            help="cell controllers run by the agent process NAME (`factory agent`; needs --bus zenoh and"
+            " --zenoh-listen)",
+        )
+        parser.add_argument(
+            "--agent-wait", type=float, default=60.0, metavar="S", help="seconds to wait for the agents to connect"
+        )
+
+    @classmethod
+    def refuse_args(cls, args: argparse.Namespace) -> None:
+        if args.zenoh_listen or args.zenoh_config or args.allow_inject:
+            raise TransportError("--zenoh-listen, --zenoh-config and --allow-inject need --bus zenoh")
+        if _agents_arg(args.agents):
+            raise TransportError(_AGENTS_NEED)
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> ZenohTransport:
+        if args.zenoh_listen is not None:
+            _check_option(cls, "listen", args.zenoh_listen)
+        agents = _agents_arg(args.agents)
+        if agents and not args.zenoh_listen:
+            raise TransportError(_AGENTS_NEED)
+        try:
+            return cls(
+                listen=args.zenoh_listen,
+                config_file=args.zenoh_config,
+                allow_inject=args.allow_inject,
+                agents=agents,
+                agent_connect_s=args.agent_wait,
+            )
+        except TransportError as exc:
+            raise TransportError(exc.message, cls.flag(exc.option)) from None
+
+
+_AGENTS_NEED = "--agent needs --bus zenoh and --zenoh-listen ENDPOINT (the agents connect there)"
+
+
+def _check_option(cls: type[Transport], option: str, value: Any) -> None:
+    try:
+        cls(**{option: value})
+    except TransportError as exc:
+        raise TransportError(exc.message, cls.flag(option)) from None
+
+
+def _agents_arg(values: list[str]) -> dict[str, list[str]]:
+    """``--agent NAME=CELL[,CELL...]`` values as agent name -> cells."""
+    agents: dict[str, list[str]] = {}
+    for value in values:
+        name, sep, cells = value.partition("=")
+        names = [c.strip() for c in cells.split(",") if c.strip()]
+        if not sep or not name or not names:
+            raise TransportError(f"got {value!r} (expected NAME=CELL[,CELL...])", "--agent")
+        if name in agents:
+            raise TransportError(f"agent {name!r} is given twice", "--agent")
+        agents[name] = names
+    return agents

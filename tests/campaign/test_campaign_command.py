@@ -25,7 +25,7 @@ def serial_long() -> pd.DataFrame:
 
 
 def _start(campaign: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
-    cmd = [sys.executable, "-m", "factory.campaign.command", str(campaign), "--out", str(out), *extra]
+    cmd = [sys.executable, "-m", "factory.cli.campaign", str(campaign), "--out", str(out), *extra]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -102,7 +102,7 @@ def test_interrupt_and_resume(campaign_copy: Path, tmp_path: Path, serial_long: 
 
     # resuming with another horizon, or after the campaign file changed, is refused
     res = subprocess.run(
-        [sys.executable, "-m", "factory.campaign.command", str(campaign_copy), "--out", str(out)],
+        [sys.executable, "-m", "factory.cli.campaign", str(campaign_copy), "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -113,7 +113,7 @@ def test_interrupt_and_resume(campaign_copy: Path, tmp_path: Path, serial_long: 
     )
     campaign_copy.write_text(campaign_copy.read_text() + "\n# edited\n")
     res = subprocess.run(
-        [sys.executable, "-m", "factory.campaign.command", str(campaign_copy), "--out", str(out), "--until", UNTIL],
+        [sys.executable, "-m", "factory.cli.campaign", str(campaign_copy), "--out", str(out), "--until", UNTIL],
         capture_output=True,
         text=True,
         timeout=120,
@@ -126,7 +126,7 @@ def test_interrupt_and_resume(campaign_copy: Path, tmp_path: Path, serial_long: 
 def test_command_summary(tmp_path: Path, data: Path) -> None:
     out = tmp_path / "out"
     env = {**os.environ, "TERM": "xterm"}
-    cmd = [sys.executable, "-m", "factory.campaign.command", str(data / "basic.toml"), "--out", str(out)]
+    cmd = [sys.executable, "-m", "factory.cli.campaign", str(data / "basic.toml"), "--out", str(out)]
     res = subprocess.run(
         [*cmd, "--replications", "5", "--progress", "always"],
         capture_output=True,

@@ -8,8 +8,8 @@ import pytest
 from campaign_support import SCENARIO
 
 from factory.campaign import CampaignError, load_campaign
-from factory.campaign.command import _standalone
 from factory.campaign.spec import render_value
+from factory.cli.campaign import _standalone
 from factory.scenario import ScenarioError, parse_override
 
 HEAD = f'[campaign]\nname = "c"\nscenario = "{SCENARIO.as_posix()}"\nreplications = 2\nuntil = "1h"\nwarmup = "0s"\n'

@@ -16,8 +16,8 @@ import pytest
 
 import factory
 from factory.cli import main
-from factory.faults.live import JOURNAL_FORMAT
-from factory.network.zenoh_bus import ZenohOptions, private_endpoint
+from factory.faults.live import JOURNAL_FORMAT, LiveFaultOptions
+from factory.network.zenoh_bus import ZenohTransport, private_endpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 BANDIT = ROOT / "scenarios" / "bandit.toml"
@@ -51,9 +51,7 @@ def test_the_bandit_line_with_two_agent_processes_has_the_single_process_digest(
             overrides=CRASHY,
             faults=FAULTS,
             events="none",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=endpoint),
-            agents=AGENTS,
+            bus=ZenohTransport(listen=endpoint, agents=AGENTS),
             on_model=lambda m: kinds.update({n: type(c).__name__ for n, c in m.computers.items()}),
         )
         codes = {name: p.wait(timeout=30) for name, p in procs.items()}
@@ -98,7 +96,9 @@ def test_agents_in_windows_have_the_single_process_digest(tmp_path: Path) -> Non
     # controller an agent runs, is refused (the kernel cannot reach into an agent's window)
     quiet = _journal(tmp_path / "quiet.jsonl", [])
     refused = _journal(tmp_path / "refused.jsonl", [{"kind": "computer-crash", "target": "cim/c-f1", "duration": 60}])
-    local = factory.run(BANDIT, until="1h", warmup="0s", overrides=overrides, events="none", replay=quiet)
+    local = factory.run(
+        BANDIT, until="1h", warmup="0s", overrides=overrides, events="none", live=LiveFaultOptions(replay=quiet)
+    )
     endpoint = private_endpoint()
     procs = {name: _agent(endpoint, name) for name in AGENTS}
     try:
@@ -108,10 +108,8 @@ def test_agents_in_windows_have_the_single_process_digest(tmp_path: Path) -> Non
             warmup="0s",
             overrides=overrides,
             events="none",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=endpoint),
-            agents=AGENTS,
-            replay=refused,
+            bus=ZenohTransport(listen=endpoint, agents=AGENTS),
+            live=LiveFaultOptions(replay=refused),
         )
         codes = {name: p.wait(timeout=30) for name, p in procs.items()}
     finally:
@@ -151,9 +149,7 @@ def test_a_fieldbus_controller_next_to_one_without_runs_in_lock_step_with_the_sa
             warmup="0s",
             overrides=overrides,
             events="none",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=endpoint),
-            agents={"front": ["c-f1", "c-f2"]},
+            bus=ZenohTransport(listen=endpoint, agents={"front": ["c-f1", "c-f2"]}),
         )
         assert proc.wait(timeout=30) == 0
     finally:
@@ -170,10 +166,7 @@ def test_a_fault_into_a_controller_an_agent_runs_in_windows_is_refused_before_th
             warmup="0s",
             overrides=FIELDBUS,
             faults=[{"kind": "computer-crash", "target": "cim/c-f*", "at": "5m", "duration": 60}],
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=private_endpoint()),
-            agents=AGENTS,
-            agent_connect_s=0.5,
+            bus=ZenohTransport(listen=private_endpoint(), agents=AGENTS, agent_connect_s=0.5),
         )
 
 
@@ -196,9 +189,7 @@ def test_a_killed_agent_is_noticed_its_controllers_crash_and_the_run_goes_on(fie
             until="1h",
             warmup="0s",
             events="full",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=endpoint),
-            agents={"front": ["c-f1", "c-f2"]},
+            bus=ZenohTransport(listen=endpoint, agents={"front": ["c-f1", "c-f2"]}),
             progress=progress,
             overrides=["computers.c-f1.io_latency=1ms", "computers.c-f2.io_latency=1ms"] if fieldbus else [],
         )
@@ -231,10 +222,7 @@ def test_a_kernel_waits_for_its_agents_a_bounded_time() -> None:
             BANDIT,
             until="10m",
             warmup="0s",
-            bus="zenoh",
-            zenoh=ZenohOptions(listen=private_endpoint()),
-            agents={"nobody": ["c-f1"]},
-            agent_connect_s=0.5,
+            bus=ZenohTransport(listen=private_endpoint(), agents={"nobody": ["c-f1"]}, agent_connect_s=0.5),
         )
 
 

@@ -17,7 +17,8 @@ import psutil
 import pytest
 
 import factory
-from factory.network.zenoh_bus import ZenohBus, ZenohOptions, private_endpoint
+from factory.faults.live import LiveFaultOptions
+from factory.network.zenoh_bus import ZenohBus, ZenohTransport, private_endpoint
 from factory.network.zenoh_tools import inject, watch
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,7 +42,7 @@ def test_receivers_are_fed_only_by_what_zenoh_delivers(monkeypatch: pytest.Monke
     """Remove what the zenoh sessions deliver and the run fails: nothing takes a local shortcut."""
     monkeypatch.setattr(ZenohBus, "_received", lambda self, sample: None)
     with pytest.raises(RuntimeError, match=r"did not arrive within 0\.5 s"):
-        factory.run(FLEX, until="1h", warmup="0s", bus="zenoh", zenoh=ZenohOptions(wait_s=0.5))
+        factory.run(FLEX, until="1h", warmup="0s", bus=ZenohTransport(wait_s=0.5))
 
 
 @pytest.mark.timeout(120)
@@ -54,7 +55,7 @@ def test_the_default_endpoint_is_a_private_unix_socket_and_nothing_listens_on_th
     seen: list[Any] = []
 
     def look(model: Any) -> None:
-        seen.append(model.bus.endpoint)
+        seen.append(model.bus.listening_on())
         listening = {c.laddr for c in me.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN}
         seen.append(listening - before)
 
@@ -65,8 +66,9 @@ def test_the_default_endpoint_is_a_private_unix_socket_and_nothing_listens_on_th
 def _paced_run(endpoint: str, result: dict[str, Any], **kw: Any) -> threading.Thread:
     def go() -> None:
         try:
+            live = LiveFaultOptions(pace=kw.pop("pace"))
             result["res"] = factory.run(
-                BANDIT, bus="zenoh", zenoh=ZenohOptions(listen=endpoint, **kw.pop("opts", {})), **kw
+                BANDIT, bus=ZenohTransport(listen=endpoint, **kw.pop("opts", {})), live=live, **kw
             )
         except BaseException as exc:  # pragma: no cover - reported by the test
             result["error"] = exc
@@ -138,9 +140,7 @@ def test_a_stalled_watcher_loses_lines_but_not_the_run() -> None:
 def test_injections_are_validated_applied_journaled_and_replayed(tmp_path: Path) -> None:
     endpoint = private_endpoint()
     result: dict[str, Any] = {}
-    t = _paced_run(
-        endpoint, result, until="1h", warmup="0s", pace=300.0, allow_inject=True, opts={"allow_inject": True}
-    )
+    t = _paced_run(endpoint, result, until="1h", warmup="0s", pace=300.0, opts={"allow_inject": True})
     _wait_for_socket(endpoint)
     inject(endpoint, {"kind": "station-breakdown", "target": "cells/R01", "duration": "10m"}, settle_s=0.3)
     for bad in (
@@ -164,7 +164,7 @@ def test_injections_are_validated_applied_journaled_and_replayed(tmp_path: Path)
     assert len(live.faults) == 1 and live.faults["target"].iloc[0] == "cells/R01"
     live.save(tmp_path / "live")
     journal = tmp_path / "live" / "injections.jsonl"
-    replay = factory.run(BANDIT, until="1h", warmup="0s", replay=journal)
+    replay = factory.run(BANDIT, until="1h", warmup="0s", live=LiveFaultOptions(replay=journal))
     assert replay.digest() == live.digest()
     plain = factory.run(BANDIT, until="1h", warmup="0s")
     assert plain.digest() != live.digest()

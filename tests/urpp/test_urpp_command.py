@@ -7,7 +7,7 @@ import json
 import pytest
 
 from factory.cli import main
-from factory.cli_urpp import parse_range
+from factory.cli.urpp import parse_range
 
 
 def test_latency_table_as_json(capsys: pytest.CaptureFixture[str]) -> None:

@@ -29,11 +29,9 @@ import math
 from dataclasses import asdict
 from typing import Any
 
-__all__ = ["MISSION_FAILURES", "UsageError", "add_parser", "main", "parse_range"]
+from .arguments import UsageError
 
-
-class UsageError(ValueError):
-    """A bad command-line value (one line; exit code 2)."""
+__all__ = ["MISSION_FAILURES", "add_parser", "main", "parse_range"]
 
 
 def parse_range(text: str) -> list[float]:
@@ -77,6 +75,7 @@ def add_parser(subparsers: Any) -> None:
     rel.add_argument("--mission", default=None, metavar="T", help="mission time (default: the scenario's until)")
     rel.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     rel.add_argument("--json", action="store_true", help="print the result as JSON")
+    u.set_defaults(handler=main)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -94,11 +93,11 @@ def _reliability(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
 
-    from .campaign import run_campaign
-    from .reports.campaign import clopper_pearson
-    from .scenario.loader import load
-    from .sim.timeparse import DurationError, parse_duration
-    from .urpp import coincident_failure_probability, nmr_mttf, rule_of_three
+    from ..campaign import run_campaign
+    from ..reports.campaign import clopper_pearson
+    from ..scenario.loader import load
+    from ..sim.timeparse import DurationError, parse_duration
+    from ..urpp import coincident_failure_probability, nmr_mttf, rule_of_three
 
     if args.missions < 1:
         raise UsageError(f"--missions: got {args.missions} (expected a whole number >= 1)")
@@ -161,7 +160,7 @@ def _reliability(args: argparse.Namespace) -> int:
 
 
 def _latency(args: argparse.Namespace) -> int:
-    from .urpp import SwitchingConfig, offered_load_sweep
+    from ..urpp import SwitchingConfig, offered_load_sweep
 
     loads = parse_range(args.load)
     if args.ports < 2 or args.ports & (args.ports - 1):

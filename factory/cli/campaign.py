@@ -4,7 +4,7 @@
 
     factory campaign FILE [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]
                           [--replications N] [--until T] [--only POINT:REP]
-                          [--progress auto|always|never]
+                          [--bus local|zenoh] [--progress auto|always|never]
 
 Runs the campaign, prints a summary per design point (mean ± 95 % half width over
 the replications of throughput_per_hour, parts_out, down_minutes and mission)
@@ -15,27 +15,30 @@ Exit codes: 0 success (also when some replications failed: see their rows),
 2 invalid input (one line ``error: FILE:LINE: field: message``), 1 unexpected
 failure, 130 interrupted (the finished replications are kept in DIR).
 
-``python -m factory.campaign.command FILE ...`` runs it without the ``factory`` front end.
+``--bus`` names the transport of every replication's messages, with its default options
+(see :func:`factory.campaign.run_campaign` for which a campaign may use).
+
+``python -m factory.cli.campaign FILE ...`` runs it without the ``factory`` front end.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import math
-import os
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn, TextIO
+from typing import Any
 
 import pandas as pd
 
+from ..campaign.runner import run_campaign
+from ..campaign.store import ResultStore
 from ..reports.statistics import paired_comparison, summarize
 from ..scenario.errors import ScenarioError
-from .runner import run_campaign
-from .store import ResultStore
+from .arguments import Parser
+from .progress import ProgressBar, add_progress_argument
+from .run import add_bus_argument
 
 __all__ = ["SUMMARY_METRICS", "add_arguments", "add_parser", "main", "summary_table"]
 
@@ -43,14 +46,6 @@ log = logging.getLogger(__name__)
 
 #: KPIs summarised per design point (those present in the results).
 SUMMARY_METRICS = ("throughput_per_hour", "parts_out", "down_minutes", "mission", "roi_percent", "payback_years")
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit code 2 (for the standalone entry)."""
-
-    def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
-        raise SystemExit(2)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -62,68 +57,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--replications", type=int, default=None, metavar="N", help="replications per design point")
     p.add_argument("--until", default=None, metavar="T", help="horizon: 90s, 5m, 2h, 1d or seconds")
     p.add_argument("--only", default=None, metavar="POINT:REP", help="run one pair (POINT by name or index)")
-    p.add_argument(
-        "--progress",
-        choices=("auto", "always", "never"),
-        default="auto",
-        help="progress bar on stderr (auto: on a terminal)",
-    )
+    add_bus_argument(p)
+    add_progress_argument(p, "progress bar on stderr (auto: on a terminal, for campaigns over 2 s)")
 
 
 def add_parser(subparsers: Any) -> None:
     """Register ``campaign`` on the sub-commands of the ``factory`` parser."""
     p = subparsers.add_parser("campaign", help="run replications of design points (local pool or Dask)")
     add_arguments(p)
-
-
-class _Bar:
-    """A one-line progress bar: done/total, rate (replications/min) and ETA."""
-
-    def __init__(self, stream: TextIO, mode: str) -> None:
-        self.stream = stream
-        isatty = getattr(stream, "isatty", lambda: False)()
-        self.enabled = mode == "always" or (mode == "auto" and isatty and os.environ.get("TERM") != "dumb")
-        self.t0 = time.perf_counter()
-        self.first: int | None = None
-        self.done = 0
-        self.shown = False
-        self.last = -math.inf
-
-    def update(self, done: int, total: int) -> None:
-        self.done = done
-        if self.first is None:
-            self.first = done
-        if not self.enabled:
-            return
-        wall = time.perf_counter()
-        if done < total and wall - self.last < 0.2:
-            return
-        self.last = wall
-        elapsed = wall - self.t0
-        frac = done / total if total else 1.0
-        width = 30
-        filled = round(frac * width)
-        ran = done - self.first
-        rate = ran / elapsed * 60.0 if elapsed > 0 else 0.0
-        eta = (total - done) / rate * 60.0 if rate > 0 else math.nan
-        eta_s = "-" if math.isnan(eta) else f"{eta:.0f} s"
-        self.stream.write("\r\033[K" if self.stream.isatty() else "\r")
-        self.stream.write(
-            f"[{'#' * filled}{'-' * (width - filled)}] {done}/{total} replications"
-            f"  {rate:.3g}/min  {elapsed:.0f} s elapsed  ETA {eta_s}"
-        )
-        self.stream.flush()
-        self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+    p.set_defaults(handler=main)
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``factory campaign`` with parsed ``args``; returns the exit code."""
-    bar = _Bar(sys.stderr, args.progress)
+    bar = ProgressBar.for_campaign(args.progress)
     try:
         try:
             df = run_campaign(
@@ -134,6 +81,7 @@ def main(args: argparse.Namespace) -> int:
                 replications=args.replications,
                 until=args.until,
                 only=args.only,
+                bus=args.bus,
                 progress=bar.update,
             )
         finally:
@@ -147,7 +95,7 @@ def main(args: argparse.Namespace) -> int:
         sys.stderr.write(f"error: {exc}\n")
         return 2
     except KeyboardInterrupt:
-        kept = f"{bar.done} replications kept in {args.out} (run again to resume)" if args.out else "nothing kept"
+        kept = f"{int(bar.done)} replications kept in {args.out} (run again to resume)" if args.out else "nothing kept"
         sys.stderr.write(f"\ninterrupted: {kept}\n")
         return 130
     except Exception as exc:  # pragma: no cover - reported, not expected
@@ -218,7 +166,7 @@ def _render(df: pd.DataFrame, summary: pd.DataFrame, paired: pd.DataFrame, name:
 
 
 def _standalone(argv: Sequence[str] | None = None) -> int:
-    p = _Parser(prog="factory campaign", description="Run a campaign of replications.")
+    p = Parser(prog="factory campaign", description="Run a campaign of replications.")
     p.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
     add_arguments(p)
     args = p.parse_args(argv)

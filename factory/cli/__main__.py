@@ -1,0 +1,6 @@
+"""``python -m factory.cli``: the ``factory`` command."""
+
+from .app import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
