@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from factory.cli import main
+from factory.cli import main, progress
+from factory.cli.progress import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
 TWO = (ROOT / "scenarios" / "two_machines.toml").read_text()
@@ -153,3 +156,32 @@ def test_bad_scenario_via_console_exit_code(tmp_path: Path) -> None:
     assert out.returncode == 2
     assert out.stderr == f"error: {bad}:18: stations[0].process.mean: got '-50s' (expected a value > 0)\n"
     assert out.stdout == ""
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_bar_waits_2_s_on_a_terminal_and_ends_with_the_last_state(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("TERM", "xterm")
+    fast = _Terminal()
+    bar = ProgressBar.for_run("auto", fast)
+    for t in (0.0, 1800.0, 3600.0):
+        bar.update(t, 3600.0)
+    bar.close()
+    assert fast.getvalue() == ""  # over in less than 2 s: never drawn
+    monkeypatch.setattr(progress, "AUTO_DELAY_S", 0.2)
+    slow = _Terminal()
+    bar = ProgressBar.for_run("auto", slow)
+    bar.update(0.0, 3600.0)
+    time.sleep(0.3)
+    bar.update(1800.0, 3600.0)
+    bar.update(3600.0, 3600.0)  # within the redraw interval: drawn when the bar closes
+    bar.close()
+    lines = slow.getvalue().split("\r")
+    assert "50.0%" in slow.getvalue() and "100.0%  1h/1h simulated" in lines[-1] and lines[-1].endswith("\n")
+    monkeypatch.setenv("TERM", "dumb")
+    assert not ProgressBar.for_run("auto", _Terminal()).enabled and ProgressBar.for_run("always", io.StringIO()).enabled

@@ -31,6 +31,19 @@ The modules: :mod:`~factory.cli.app` (the parser and the exit codes),
 (:meth:`factory.network.transport.Transport.add_arguments`).
 """
 
-from .app import main
+from __future__ import annotations
+
+from collections.abc import Sequence
 
 __all__ = ["main"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``factory`` command (:func:`factory.cli.app.main`); returns the exit code.
+
+    The commands are imported when it is called, not with the package: ``python -m
+    factory.cli.campaign`` runs its module once.
+    """
+    from .app import main as app_main
+
+    return app_main(argv)

@@ -100,11 +100,8 @@ class ProgressBar:
             bar.total = total
         bar.set_description_str(text, refresh=False)
         step = done - bar.n
-        if done >= total:  # the last state is always drawn
-            bar.n = done
-            bar.refresh()
-        elif step > 0:
-            bar.update(step)
+        if step > 0:
+            bar.update(step)  # tqdm redraws at most every 0.25 s, and not before the delay
 
     def _open(self, total: float, text: str) -> Any:
         from tqdm import tqdm  # only when a bar is drawn: `factory --help` does not pay for it
@@ -126,7 +123,7 @@ class ProgressBar:
         )
 
     def close(self) -> None:
-        """End the bar's line (if it was drawn)."""
+        """Draw the last state and end the line, if the bar was drawn at all."""
         if self._bar is not None:
             self._bar.close()
             self._bar = None
