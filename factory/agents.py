@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .cim.agent import AgentBus, AgentEnvironment, AgentError, AgentSession, EffectRecorder
+from .cim.cell import CellControllerConfig
 from .cim.computers import CimContext, Computer, ComputerConfig
 from .cim.remote import AgentLink, AgentLost, RemoteComputer, WindowedEnvironment
 from .faults.registry import FAULT_KINDS
@@ -79,7 +80,8 @@ def window_of(scn: Scenario, agents: Mapping[str, Sequence[str]]) -> float:
     for comp in scn.computers:
         if comp.name not in names:
             continue
-        width = min(width, float(getattr(comp, "io_latency", 0.0)))
+        io_latency = comp.io_latency if isinstance(comp, CellControllerConfig) else 0.0
+        width = min(width, float(io_latency))
         area = comp.area
         link = scn.network.areas[area].lan if area is not None else scn.network.backbone
         width = min(width, float(link.latency))

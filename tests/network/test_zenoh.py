@@ -191,6 +191,10 @@ def test_the_command_exits_cleanly_and_on_ctrl_c(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert "listening on unixsock-stream/" in done.stderr
     slow = subprocess.Popen([*cmd[:-1], "--until", "8h", "--pace", "60"], stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    time.sleep(3.0)
+    assert slow.stderr is not None
+    # interrupt the run itself (not the start-up, which takes seconds on a busy machine)
+    assert "listening on" in slow.stderr.readline()
+    time.sleep(0.5)
     slow.send_signal(signal.SIGINT)
     assert slow.wait(timeout=30) == 130
+    assert "interrupted: nothing was written" in slow.stderr.read()
