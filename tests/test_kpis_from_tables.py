@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 
 import factory
+from factory.faults.live import LiveFaultOptions
 from factory.reports import READ_COLUMNS, ResultsError, load_report, recompute_kpis, report_tables
 from factory.reports.oee import oee_bottleneck
 from factory.reports.urpp import URPP_KPIS
@@ -93,7 +94,9 @@ def _replay(out: Path) -> factory.RunResult:
     fault = {"kind": "station-breakdown", "target": "cells/m1", "duration": "20m", "name": "live-1"}
     lines = [{"journal": 1, "poll_s": 60.0}, {"t_s": 43200.0, "k": 720, "fault": fault}]
     journal.write_text("".join(json.dumps(line) + "\n" for line in lines), encoding="utf-8")
-    return factory.run(ROOT / "scenarios" / "two_machines.toml", seed=3, until="20h", replay=journal)
+    return factory.run(
+        ROOT / "scenarios" / "two_machines.toml", seed=3, until="20h", live=LiveFaultOptions(replay=journal)
+    )
 
 
 #: case -> (run, KPIs its summary.json must have: each family of KPIs is recomputed somewhere)

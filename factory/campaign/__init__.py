@@ -9,7 +9,7 @@ The campaign file format is documented in :mod:`factory.campaign.spec` (which
 loads it), its tables and their bounds in :mod:`factory.campaign.schema`, what it
 means (design points, seeds) in :mod:`factory.campaign.design`, the result folder in
 :mod:`factory.campaign.store`, the backends and retries in
-:mod:`factory.campaign.runner`, the command in :mod:`factory.campaign.command`.
+:mod:`factory.campaign.runner`, the command in :mod:`factory.cli.campaign`.
 """
 
 from .replication import Task, run_replication

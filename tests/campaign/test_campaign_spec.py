@@ -8,9 +8,9 @@ import pytest
 from campaign_support import SCENARIO
 
 from factory.campaign import CampaignError, load_campaign
-from factory.campaign.command import _standalone
 from factory.campaign.docgen import update_file
 from factory.campaign.spec import render_value
+from factory.cli.campaign import _standalone
 from factory.scenario import ScenarioError, parse_override
 
 ROOT = Path(__file__).resolve().parents[2]
