@@ -22,10 +22,47 @@ import factory
 from factory.reports import wip_integral_from_parts
 from factory.sim.states import DOWN_STATES, STATE_NAMES
 
-__all__ = ["Z", "assert_theory", "check_little", "down_intervals", "kpi", "replicate", "solve_ctmc", "station"]
+__all__ = [
+    "URPP_PLACER_LINE",
+    "Z",
+    "assert_theory",
+    "check_little",
+    "down_intervals",
+    "kpi",
+    "replicate",
+    "solve_ctmc",
+    "station",
+]
 
 #: |sim - theory| must be below Z standard errors.
 Z = 4.0
+
+#: A placer whose every operation's motion a 16-port URPP (3 versions, 5 ms deadline) computes when
+#: ``controller = "urpp"``; a ``str.format`` template: ``{controller}`` and more ``[urpp]`` keys ``{urpp}``.
+URPP_PLACER_LINE = """
+[[sources]]
+name = "boards"
+part = "board"
+interarrival = "30s"
+to = "r1"
+[[stations]]
+name = "r1"
+kind = "placer"
+index = "2s"
+cycle = "1s"
+places = [{{ part = "A", qty = 3 }}]
+feeders = [{{ part = "A", capacity = 1000000 }}]
+controller = "{controller}"
+safe_stop_recovery = "2m"
+to = "out"
+[[sinks]]
+name = "out"
+[urpp]
+n_ports = 16
+versions = 3
+deadline = "5ms"
+{urpp}
+"""
 
 
 def check_little(res: factory.RunResult) -> None:

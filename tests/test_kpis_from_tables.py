@@ -15,6 +15,7 @@ from typing import Any
 
 import pandas as pd
 import pytest
+from support import URPP_PLACER_LINE
 
 import factory
 from factory.faults.live import LiveFaultOptions
@@ -29,29 +30,7 @@ URPP_LINE = """
 name = "urpp-line"
 until = "40m"
 warmup = "10m"
-[[sources]]
-name = "boards"
-part = "board"
-interarrival = "30s"
-to = "r1"
-[[stations]]
-name = "r1"
-kind = "placer"
-index = "2s"
-cycle = "1s"
-places = [{{ part = "A", qty = 3 }}]
-feeders = [{{ part = "A", capacity = 1000000 }}]
-controller = "urpp"
-safe_stop_recovery = "2m"
-to = "out"
-[[sinks]]
-name = "out"
-[urpp]
-n_ports = 16
-versions = 3
-deadline = "5ms"
-{urpp}
-"""
+""" + URPP_PLACER_LINE.replace("{controller}", "urpp")
 
 
 def _flexible(out: Path) -> factory.RunResult:

@@ -12,8 +12,6 @@ sits between the ``BEGIN``/``END`` markers below.
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
 from ..scenario import docgen
@@ -90,17 +88,7 @@ def update_file(path: Path, check: bool = False) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m factory.campaign.docgen [--check] FILE``; returns the exit code."""
-    p = argparse.ArgumentParser(prog="python -m factory.campaign.docgen")
-    p.add_argument("file", type=Path)
-    p.add_argument("--check", action="store_true", help="exit 1 if the file is out of date")
-    args = p.parse_args(argv)
-    ok = update_file(args.file, check=args.check)
-    if args.check and not ok:
-        sys.stderr.write(
-            f"{args.file}: campaign key reference is out of date; run python -m factory.campaign.docgen {args.file}\n"
-        )
-        return 1
-    return 0
+    return docgen.command(argv, "python -m factory.campaign.docgen", update_file, "campaign key reference")
 
 
 if __name__ == "__main__":  # pragma: no cover

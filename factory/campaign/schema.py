@@ -31,6 +31,7 @@ from pydantic import Field, PlainValidator, WithJsonSchema, field_validator, mod
 
 from ..config import Config, Count, DocType, Name, PositiveCount, PositiveSeconds, Seconds, config_error, show_value
 from ..faults.spec import FaultSpec
+from ..reports.campaign_report import CAMPAIGN_META_COLUMNS
 from ..scenario.errors import ScenarioError
 from ..scenario.loader import parse_override
 from .design import show_point_value
@@ -72,20 +73,7 @@ MAX_SEED = 10**18
 MAX_BOUND = 10**15
 
 #: Columns of the result table that factor names may not take.
-RESERVED_COLUMNS = (
-    "point",
-    "point_index",
-    "fault_set",
-    "replication",
-    "seed",
-    "status",
-    "error",
-    "attempts",
-    "wall_s",
-    "digest",
-    "down_minutes",
-    "mission",
-)
+RESERVED_COLUMNS = (*CAMPAIGN_META_COLUMNS, "down_minutes", "mission")
 
 
 def _number(value: Any) -> float:

@@ -242,18 +242,22 @@ def update_file(
     return False
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m factory.scenario.docgen")
+def command(argv: list[str] | None, prog: str, update: Callable[[Path, bool], bool], what: str) -> int:
+    """``python -m PROG [--check] FILE``: ``update(FILE, check)`` a generated ``what``; the exit code."""
+    p = argparse.ArgumentParser(prog=prog)
     p.add_argument("file", type=Path)
     p.add_argument("--check", action="store_true", help="exit 1 if the file is out of date")
     args = p.parse_args(argv)
-    ok = update_file(args.file, check=args.check)
+    ok = update(args.file, args.check)
     if args.check and not ok:
-        sys.stderr.write(
-            f"{args.file}: key reference is out of date; run python -m factory.scenario.docgen {args.file}\n"
-        )
+        sys.stderr.write(f"{args.file}: {what} is out of date; run {prog} {args.file}\n")
         return 1
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m factory.scenario.docgen [--check] FILE``; returns the exit code."""
+    return command(argv, "python -m factory.scenario.docgen", update_file, "key reference")
 
 
 if __name__ == "__main__":  # pragma: no cover

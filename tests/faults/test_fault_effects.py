@@ -16,7 +16,7 @@ from typing import Any
 
 import pandas as pd
 import pytest
-from support import down_intervals
+from support import URPP_PLACER_LINE, down_intervals
 
 import factory
 from factory.faults import FAULT_KINDS, kind_names
@@ -119,30 +119,7 @@ to = "out"
 name = "out"
 """,
     # a placer whose motions are computed by a URPP with distributed diagnosis
-    "urpp": """
-[[sources]]
-name = "boards"
-part = "board"
-interarrival = "30s"
-to = "r1"
-[[stations]]
-name = "r1"
-kind = "placer"
-index = "2s"
-cycle = "1s"
-places = [{ part = "A", qty = 3 }]
-feeders = [{ part = "A", capacity = 1000000 }]
-controller = "urpp"
-safe_stop_recovery = "2m"
-to = "out"
-[[sinks]]
-name = "out"
-[urpp]
-n_ports = 16
-versions = 3
-deadline = "5ms"
-diagnosis = {}
-""",
+    "urpp": URPP_PLACER_LINE.format(controller="urpp", urpp="diagnosis = {}"),
 }
 
 #: Horizon of each model.

@@ -3,34 +3,12 @@
 from __future__ import annotations
 
 import pytest
+from support import URPP_PLACER_LINE
 
 import factory
 from factory.reports.campaign import clopper_pearson
 
-LINE = """
-[[sources]]
-name = "boards"
-part = "board"
-interarrival = "30s"
-to = "r1"
-[[stations]]
-name = "r1"
-kind = "placer"
-index = "2s"
-cycle = "1s"
-places = [{{ part = "A", qty = 3 }}]
-feeders = [{{ part = "A", capacity = 1000000 }}]
-controller = "{controller}"
-safe_stop_recovery = "2m"
-to = "out"
-[[sinks]]
-name = "out"
-[urpp]
-n_ports = 16
-versions = 3
-deadline = "5ms"
-{urpp}
-"""
+LINE = URPP_PLACER_LINE
 
 
 def test_a_fault_free_urpp_computes_every_motion_in_time(run_toml) -> None:
