@@ -2,8 +2,11 @@
 
 The node sections (``[[sources]]``, ``[[stations]]``, ``[[sinks]]``) accept
 every kind registered in :data:`factory.cells.NODE_KINDS`, chosen by ``kind``
-(default ``source``, ``machine`` and ``sink``). The validated document becomes a
-frozen :class:`Scenario`.
+(default ``source``, ``machine`` and ``sink``), and ``[[computers]]`` every kind
+in :data:`factory.cim.computers.COMPUTER_KINDS`. The registries stay open: a kind
+registered at any time is accepted by the next load. The schema is built again
+only when the registries changed (it is cached by their contents). The validated
+document becomes a frozen :class:`Scenario`.
 """
 
 from __future__ import annotations
@@ -16,8 +19,8 @@ from pydantic import BaseModel, Discriminator, Field, Tag, create_model, field_v
 
 from ..cells.failures import CalendarConfig, CrewConfig
 from ..cells.manual import OperatorPoolConfig
-from ..cells.node import NodeConfig, kinds_in
-from ..cim.computers import COMPUTER_KINDS, ComputerConfig
+from ..cells.node import NODE_KINDS, Node, NodeConfig
+from ..cim.computers import COMPUTER_KINDS, Computer, ComputerConfig
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import Product
 from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
@@ -34,6 +37,7 @@ __all__ = [
     "ResultsConfig",
     "Scenario",
     "ScenarioMeta",
+    "registry_key",
     "scenario_model",
 ]
 
@@ -85,15 +89,35 @@ def _kind_of(default: str) -> Any:
     return pick
 
 
-def _section_type(section: str) -> Any:
-    kinds = kinds_in(section)
-    members = tuple(Annotated[cls.config_type, Tag(kind)] for kind, cls in sorted(kinds.items()))
+def _section_type(section: str, nodes: tuple[tuple[str, str, type[Node]], ...]) -> Any:
+    members = tuple(Annotated[cls.config_type, Tag(kind)] for s, kind, cls in nodes if s == section)
     return Annotated[Union[members], Discriminator(_kind_of(DEFAULT_KINDS[section]))]  # noqa: UP007
 
 
-@lru_cache(maxsize=1)
 def scenario_model() -> type[BaseModel]:
-    """The pydantic model of a whole (expanded) scenario document."""
+    """The pydantic model of a whole (expanded) scenario document, with every kind registered now.
+
+    Built once per state of the registries: a load after a new :func:`~factory.cells.register_node_kind`
+    or :func:`~factory.cim.computers.register_computer_kind` builds it again, other loads reuse it.
+    """
+    return _model_for(registry_key())
+
+
+RegistryKey = tuple[tuple[tuple[str, str, type[Node]], ...], tuple[tuple[str, type[Computer]], ...]]
+
+
+def registry_key() -> RegistryKey:
+    """The registries' contents the schema depends on: (section, kind, class) of every node kind
+    and (kind, class) of every computer kind, sorted."""
+    nodes = tuple(sorted(((s, k, c) for (s, k), c in NODE_KINDS.items()), key=lambda t: (t[0], t[1])))
+    computers = tuple(sorted(COMPUTER_KINDS.items(), key=lambda t: t[0]))
+    return nodes, computers
+
+
+@lru_cache(maxsize=4)
+def _model_for(key: RegistryKey) -> type[BaseModel]:
+    """The scenario model for the registries' contents ``key`` (see :func:`registry_key`)."""
+    nodes, computers = key
     fields: dict[str, Any] = {
         "scenario": (ScenarioMeta, ...),
         "results": (ResultsConfig, Field(default_factory=ResultsConfig)),
@@ -102,9 +126,9 @@ def scenario_model() -> type[BaseModel]:
         "operators": (dict[Name, OperatorPoolConfig], Field(default_factory=dict)),
     }
     for section in ("sources", "stations", "sinks"):
-        fields[section] = (list[_section_type(section)], Field(default_factory=list))  # type: ignore[misc]
+        fields[section] = (list[_section_type(section, nodes)], Field(default_factory=list))  # type: ignore[misc]
     fields["network"] = (NetworkConfig, Field(default_factory=NetworkConfig))
-    fields["computers"] = (list[_computer_type()], Field(default_factory=list))  # type: ignore[misc]
+    fields["computers"] = (list[_computer_type(computers)], Field(default_factory=list))  # type: ignore[misc]
     fields["programs"] = (list[ProgramConfig], Field(default_factory=list))
     fields["product"] = (ProductConfig | None, Field(None))
     fields["faults"] = (list[FaultSpec], Field(default_factory=list))
@@ -113,8 +137,8 @@ def scenario_model() -> type[BaseModel]:
     return create_model("ScenarioDocument", __base__=Config, **fields)
 
 
-def _computer_type() -> Any:
-    members = tuple(Annotated[cls.config_type, Tag(kind)] for kind, cls in sorted(COMPUTER_KINDS.items()))
+def _computer_type(computers: tuple[tuple[str, type[Computer]], ...]) -> Any:
+    members = tuple(Annotated[cls.config_type, Tag(kind)] for kind, cls in computers)
     return Annotated[Union[members], Discriminator(_kind_of(""))]  # noqa: UP007
 
 
