@@ -52,7 +52,7 @@ from .reports.oee import line_oee
 from .reports.orders import order_backlog, order_kpis, quality_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
-from .scenario.check import check_faults
+from .scenario.check import check_faults, interval_error
 from .scenario.economics import EconomicsConfig
 from .scenario.errors import ScenarioError, format_path
 from .scenario.loader import load
@@ -280,6 +280,9 @@ def run(
     if level not in EVENT_LEVELS:
         raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {level!r}")
     interval = scn.results.interval or default_interval(until_s)
+    too_long = interval_error(scn, until_s)
+    if too_long is not None:
+        raise too_long
     extra = _fault_specs(scn, faults)
 
     windows = 0.0

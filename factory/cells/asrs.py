@@ -19,7 +19,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field
 
-from ..config import Dist, Name, PositiveCount, Seconds
+from ..config import Dist, Name, Seconds, Units
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
@@ -38,7 +38,7 @@ class AsrsConfig(DowntimeConfig):
 
     kind: Literal["asrs"] = "asrs"
     part: Name = Field("board", description="Type of the base part loaded on each pallet.")
-    pallets: PositiveCount = Field(description="Bar-coded pallets in circulation.")
+    pallets: Units = Field(description="Bar-coded pallets in circulation.")
     load: Dist = Field(description="Time to retrieve a pallet and load the base part, seconds.")
     return_time: Seconds = Field(60.0, description="Time for an empty pallet to come back, seconds.")
     base: FeederConfig | None = Field(

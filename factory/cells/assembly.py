@@ -16,7 +16,7 @@ from typing import Any, Literal, cast
 import simpy
 from pydantic import Field, model_validator
 
-from ..config import Dist, Name, PositiveCount, config_error
+from ..config import Dist, Name, Units, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
@@ -34,7 +34,7 @@ class AssemblyConfig(EquipmentConfig):
     doc_title = "assembly"
 
     kind: Literal["assembly"] = "assembly"
-    bom: dict[Name, PositiveCount] = Field(
+    bom: dict[Name, Units] = Field(
         description="Bill of materials: part type = quantity per assembly. `buffer` is per type."
     )
     base: Name | None = Field(None, description="Part type that carries the assembly (default: the first BOM entry).")

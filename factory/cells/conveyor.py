@@ -28,7 +28,7 @@ import simpy
 from pydantic import Field, model_validator
 from simpy import Interrupt
 
-from ..config import Config, PositiveReal, config_error
+from ..config import MAX_COUNT, MAX_SECONDS, Config, PositiveReal, bound_text, config_error
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.part import Part
 from ..sim.simulation import Simulation
@@ -60,6 +60,18 @@ class ConveyorConfig(DowntimeConfig):
             raise config_error(
                 f"pitch {self.pitch_m:g} m is longer than the belt {self.length_m:g} m (expected pitch <= length)",
                 sub="pitch_m",
+            )
+        if self.length_m / self.pitch_m > MAX_COUNT:
+            raise config_error(
+                f"a belt of {self.length_m:g} m at a pitch of {self.pitch_m:g} m holds more than "
+                f"{bound_text(MAX_COUNT)} parts (expected at most {bound_text(MAX_COUNT)})",
+                sub="pitch_m",
+            )
+        if self.length_m / self.speed_m_per_s > MAX_SECONDS:
+            raise config_error(
+                f"a belt of {self.length_m:g} m at {self.speed_m_per_s:g} m/s takes more than 100 years "
+                "(expected a transit of at most 100 years)",
+                sub="speed_m_per_s",
             )
         return self
 

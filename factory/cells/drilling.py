@@ -76,9 +76,9 @@ from typing import Annotated, Any, Literal
 import numpy as np
 import simpy
 from numpy.typing import NDArray
-from pydantic import Field, PlainValidator, WithJsonSchema, model_validator
+from pydantic import Field, model_validator
 
-from ..config import Config, Count, Dist, DocType, Name, PositiveCount, config_error, show_value
+from ..config import MAX_REAL, Config, Dist, Name, Real, SmallCount, Units, bound_text, config_error
 from ..sim.distributions import Distribution, Fixed
 from ..sim.part import Part
 from ..sim.simulation import Simulation
@@ -89,6 +89,7 @@ from .queues import Queue
 from .server import Server
 
 __all__ = [
+    "MAX_HOLES",
     "TREND_SHAPES",
     "Drilling",
     "DrillingConfig",
@@ -108,29 +109,13 @@ __all__ = [
 TREND_SHAPES = ("offset", "linear", "bow", "sine")
 
 
-def _mm(value: Any, positive: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise config_error(f"got {show_value(value)} (expected a length in mm{' > 0' if positive else ' >= 0'})")
-    v = float(value)
-    if not math.isfinite(v) or v < 0 or (positive and v == 0):
-        raise config_error(f"got {value!r} (expected a length in mm{' > 0' if positive else ' >= 0'})")
-    return v
+#: Most holes on a panel (``rows x holes_per_row``).
+MAX_HOLES = 10**6
 
-
-#: A length in millimetres, >= 0.
-Millimetres = Annotated[
-    float,
-    PlainValidator(lambda v: _mm(v, False)),
-    WithJsonSchema({"type": "number"}),
-    DocType("number >= 0", "mm"),
-]
-#: A length in millimetres, > 0.
-PositiveMillimetres = Annotated[
-    float,
-    PlainValidator(lambda v: _mm(v, True)),
-    WithJsonSchema({"type": "number"}),
-    DocType("number > 0", "mm"),
-]
+#: A length in millimetres, 0 to 1e12.
+Millimetres = Annotated[float, Real(0.0, MAX_REAL, what="length in mm", unit="mm", noun="number")]
+#: A length in millimetres, > 0 and at most 1e12.
+PositiveMillimetres = Annotated[float, Real(0.0, MAX_REAL, above=True, what="length in mm", unit="mm", noun="number")]
 
 
 class InterpolationConfig(Config):
@@ -138,10 +123,12 @@ class InterpolationConfig(Config):
 
     doc_title = "drilling interpolation"
 
-    measured_per_row: PositiveCount = Field(
+    measured_per_row: Units = Field(
         4, description="Holes measured per row, evenly spaced with both ends; the others are predicted."
     )
-    degree: Count = Field(1, description="Degree of the least-squares polynomial fitted along the row (1: a line).")
+    degree: SmallCount = Field(
+        1, description="Degree of the least-squares polynomial fitted along the row (1: a line)."
+    )
 
 
 class DrillingConfig(EquipmentConfig):
@@ -150,8 +137,8 @@ class DrillingConfig(EquipmentConfig):
     doc_title = "drilling"
 
     kind: Literal["drilling"] = "drilling"
-    rows: PositiveCount = Field(4, description="Rows of holes on a panel.")
-    holes_per_row: PositiveCount = Field(20, description="Holes in each row.")
+    rows: Units = Field(4, description="Rows of holes on a panel (at most 1e6 holes in all).")
+    holes_per_row: Units = Field(20, description="Holes in each row.")
     pitch_mm: PositiveMillimetres = Field(25.4, description="Hole pitch along a row in the CAD hole list, mm.")
     row_spacing_mm: PositiveMillimetres = Field(50.8, description="Distance between rows in the CAD hole list, mm.")
     trend_mm: Millimetres = Field(
@@ -210,6 +197,12 @@ class DrillingConfig(EquipmentConfig):
                 f"soft limit {self.soft_limit_mm:g} mm is not below the hard limit {self.hard_limit_mm:g} mm "
                 "(expected soft_limit_mm < hard_limit_mm)",
                 sub="soft_limit_mm",
+            )
+        if self.holes_per_panel > MAX_HOLES:
+            raise config_error(
+                f"{self.rows} rows of {self.holes_per_row} holes make {self.holes_per_panel} holes "
+                f"(expected at most {bound_text(MAX_HOLES)} holes on a panel)",
+                sub="holes_per_row",
             )
         ip = self.interpolation
         if ip is not None:

@@ -24,7 +24,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, field_validator, model_validator
 
-from ..config import Config, Count, Dist, Name, Period, PositiveCount, PositiveSeconds, Seconds, config_error
+from ..config import Config, Dist, Name, Period, PositiveSeconds, Seconds, SmallCount, Units, config_error
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.distributions import Distribution
 from .server import BusyClock, Server, Stop
@@ -133,7 +133,7 @@ class CrewConfig(Config):
 
     doc_title = "repair crew"
 
-    size: PositiveCount = Field(1, description="Number of repairers working in parallel.")
+    size: Units = Field(1, description="Number of repairers working in parallel.")
 
 
 class RepairCrews:
@@ -318,7 +318,7 @@ class BreakdownParams(Config):
         "resume", description="What happens to the part in process: resume, restart or scrap it."
     )
     crew: Name | None = Field(None, description="Repair crew that repairs it (waited for); none = repaired at once.")
-    server: Count | None = Field(None, description="Index of the server that breaks (default: all of them).")
+    server: SmallCount | None = Field(None, description="Index of the server that breaks (default: all of them).")
 
 
 @register_fault_kind

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import simpy
 from pydantic import Field, model_validator
 
-from ..config import Config, Count, Dist, Name, PositiveCount, config_error
+from ..config import Config, Count, Dist, Name, PartsPerMillion, PositiveCount, config_error
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.distributions import Fixed
 from ..sim.simulation import Simulation
@@ -53,8 +53,8 @@ class FeederConfig(Config):
     refill: Dist = Field(
         default_factory=lambda: Fixed(120.0), description="Time from asking to full, seconds (a reel change)."
     )
-    supplier_ppm: float | None = Field(
-        None, ge=0.0, le=1e6, description="Defective units per million from the supplier (default: the BOM's, else 0)."
+    supplier_ppm: PartsPerMillion | None = Field(
+        None, description="Defective units per million from the supplier (default: the BOM's, else 0)."
     )
     pretested: bool = Field(False, description="Filled unit by unit by a pretest station instead of refills.")
 

@@ -17,7 +17,7 @@ import simpy
 from pydantic import Field
 from simpy.resources.resource import Request
 
-from ..config import Config, Dist, Name, PositiveCount, Probability
+from ..config import Config, Dist, Name, Probability, Units
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import State
@@ -39,7 +39,7 @@ class OperatorPoolConfig(Config):
 
     doc_title = "operator pool"
 
-    size: PositiveCount = Field(description="Number of operators.")
+    size: Units = Field(description="Number of operators.")
     calendar: Name | None = Field(None, description="Shift calendar of the pool (`[calendars.<name>]`).")
 
 

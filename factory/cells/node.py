@@ -16,7 +16,7 @@ from typing import Any, ClassVar, TypeVar
 
 from pydantic import Field, field_validator
 
-from ..config import Config, Count, Dist, Name, PositiveCount, Probability, config_error, show_value
+from ..config import Config, Count, Dist, Name, Probability, Units, config_error, show_value
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES
@@ -128,7 +128,7 @@ class DowntimeConfig(NodeConfig):
 class EquipmentConfig(DowntimeConfig):
     """Fields of every station with servers and an input queue (machines, robots, vision, ...)."""
 
-    servers: PositiveCount = Field(1, description="Parallel servers (identical units of capacity).")
+    servers: Units = Field(1, description="Parallel servers (identical units of capacity).")
     buffer: Count | None = Field(
         None,
         description="Input queue capacity, parts, excluding parts in service; omitted = unbounded.",

@@ -29,7 +29,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, model_validator
 
-from ..config import Config, Dist, Name, PositiveCount, config_error
+from ..config import Config, Dist, Name, PartsPerMillion, Units, config_error
 from ..sim.distributions import Fixed
 from ..sim.simulation import Simulation
 from ..sim.states import State
@@ -50,7 +50,7 @@ class PlaceConfig(Config):
     doc_title = "place"
 
     part: Name = Field(description="Part number.")
-    qty: PositiveCount = Field(1, description="Units placed per operation.")
+    qty: Units = Field(1, description="Units placed per operation.")
 
 
 class PlacerConfig(EquipmentConfig, MotionConfig):
@@ -65,7 +65,7 @@ class PlacerConfig(EquipmentConfig, MotionConfig):
         default_factory=lambda: Fixed(0.0), description="Time to register the unit before placing, seconds."
     )
     places: list[PlaceConfig] = Field(default_factory=list, description="What it places without a controller.")
-    placement_ppm: float = Field(0.0, ge=0.0, le=1e6, description="Placements per million that go wrong.")
+    placement_ppm: PartsPerMillion = Field(0.0, description="Placements per million that go wrong.")
     robot_model: RobotModelConfig | None = Field(
         None,
         description="Kinematic and gripping sub-simulation of the robot (see *robot model*); the placement "

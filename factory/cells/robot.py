@@ -31,7 +31,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, model_validator
 
-from ..config import Config, Dist, Name, PositiveCount, Probability, config_error
+from ..config import Config, Dist, Name, Probability, Units, config_error
 from ..sim.part import Part
 from ..sim.simulation import Simulation
 from .assembly import consume_into
@@ -51,7 +51,7 @@ class PickConfig(Config):
     doc_title = "pick"
 
     part: Name = Field(description="Part type to pick.")
-    qty: PositiveCount = Field(1, description="How many, one cycle each.")
+    qty: Units = Field(1, description="How many, one cycle each.")
     from_: Name | None = Field(
         None,
         alias="from",

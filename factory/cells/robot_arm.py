@@ -17,12 +17,12 @@ True
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from pydantic import Field, PlainValidator, WithJsonSchema
+from pydantic import Field
 
-from ..config import Config, DocType, _real
+from ..config import Config, NonNegativeReal
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..robots.calibration import calibrate, compensate
 from ..robots.kinematics import Link, SerialRobot, pose_error
@@ -31,9 +31,7 @@ from ..robots.models import puma560
 
 __all__ = ["REF_Q", "Arm", "Miscalibration", "MiscalibrationParams"]
 
-NonNegReal = Annotated[
-    float, PlainValidator(lambda v: _real(v, False)), WithJsonSchema({"type": "number"}), DocType("number >= 0")
-]
+NonNegReal = NonNegativeReal
 #: The reference ("ready") pose of the PUMA 560, rad.
 REF_Q = np.radians([0.0, 45.0, -180.0, 0.0, 45.0, 0.0])
 

@@ -10,19 +10,18 @@ stations that carry it. Units are in the field names: mm, kg, N, m/s^2, s, mrad.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from pydantic import Field, PlainValidator, WithJsonSchema, model_validator
+from pydantic import Field, model_validator
 
 from ..config import (
     Config,
-    Count,
-    DocType,
     Name,
-    PositiveCount,
+    NonNegativeReal,
     PositiveReal,
     PositiveSeconds,
-    _real,
+    SmallCount,
+    Units,
     config_error,
 )
 from ..config import Dist as DistType
@@ -32,9 +31,7 @@ from .robot_surrogate import GripSpec, InsertSpec
 
 __all__ = ["NonNegReal", "RobotModelConfig", "check_robot_model"]
 
-NonNegReal = Annotated[
-    float, PlainValidator(lambda v: _real(v, False)), WithJsonSchema({"type": "number"}), DocType("number >= 0")
-]
+NonNegReal = NonNegativeReal
 
 
 class RobotModelConfig(Config):
@@ -66,15 +63,15 @@ class RobotModelConfig(Config):
     lift_mm: NonNegReal = Field(100.0, description="Lift height of a grip episode, mm.")
     transfer_mm: NonNegReal = Field(200.0, description="Horizontal transfer of a grip episode, mm.")
     wear_per_op: NonNegReal = Field(0.0, description="Mean grip force share lost to wear per operation.")
-    retries: Count = Field(2, description="Re-picks of a dropped part before it is lost.")
+    retries: SmallCount = Field(2, description="Re-picks of a dropped part before it is lost.")
     place_tolerance_mm: PositiveReal = Field(
         0.5, description="Placement error beyond which a placement is a defect, mm."
     )
     repeatability_mm: NonNegReal = Field(0.02, description="Repeatability, standard deviation per axis, mm.")
     asbuilt_length_sigma_mm: NonNegReal = Field(0.5, description="As-built length errors, standard deviation, mm.")
     asbuilt_angle_sigma_mrad: NonNegReal = Field(1.0, description="As-built angle errors, standard deviation, mrad.")
-    targets: PositiveCount = Field(8, description="Placement poses the robot is programmed with.")
-    calibration_points: PositiveCount = Field(20, description="Points measured per joint in a calibration run.")
+    targets: Units = Field(8, description="Placement poses the robot is programmed with.")
+    calibration_points: Units = Field(20, description="Points measured per joint in a calibration run.")
     calibration_point_time: PositiveSeconds = Field(5.0, description="Time per calibration point, seconds.")
     calibration_noise_mm: NonNegReal = Field(0.02, description="Calibration instrument noise per axis, mm.")
     reteach: DistType = Field(

@@ -18,7 +18,7 @@ from typing import Any, Literal
 import simpy
 from pydantic import Field, field_validator, model_validator
 
-from ..config import Config, Dist, Name, PositiveCount, PositiveSeconds, Seconds, config_error
+from ..config import Config, Dist, Name, PositiveCount, PositiveSeconds, Seconds, Units, config_error
 from ..sim.distributions import Distribution
 from ..sim.simulation import Simulation
 from ..sim.states import STATE_NAMES, State, StateTracker
@@ -35,7 +35,7 @@ class ScheduleEntry(Config):
 
     at: Seconds = Field(description="Arrival time, seconds from the start (or from each period).")
     part: Name | None = Field(None, description="Part type (default: the source's `part`).")
-    qty: PositiveCount = Field(1, description="Number of parts arriving together.")
+    qty: Units = Field(1, description="Number of parts arriving together.")
 
 
 class SourceConfig(NodeConfig):
@@ -57,7 +57,7 @@ class SourceConfig(NodeConfig):
         None,
         description="Time of the first arrival, seconds (default: one interarrival time after 0).",
     )
-    batch: PositiveCount = Field(1, description="Parts created at each arrival.")
+    batch: Units = Field(1, description="Parts created at each arrival.")
     limit: PositiveCount | None = Field(None, description="Stop after creating this many parts.")
     to: Route = Field(description="Node that takes the parts (or a routing table).")
     on_full: Literal["block", "drop"] = Field(

@@ -29,7 +29,7 @@ from pydantic import Field
 
 from ..cells.control import DeviceController
 from ..cells.node import EquipmentNode, Node
-from ..config import Config, Count, Dist, Name, PositiveSeconds
+from ..config import Config, Dist, Name, PositiveSeconds, SmallCount
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..network.bus import Bus, Delivery
 from ..network.endpoint import Endpoint
@@ -73,7 +73,7 @@ class ComputerConfig(Config):
     ack_timeout: PositiveSeconds = Field(
         0.5, description="Time to wait for an acknowledgement before a retry, seconds."
     )
-    retries: Count = Field(3, description="Retries of an unacknowledged command before giving up.")
+    retries: SmallCount = Field(3, description="Retries of an unacknowledged command before giving up.")
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:
         """(key path, ``device``/``computer``/``area``, name) this table refers to."""

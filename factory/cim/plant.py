@@ -28,7 +28,7 @@ import numpy as np
 import simpy
 from pydantic import Field
 
-from ..config import Dist, Name, PositiveCount, PositiveSeconds
+from ..config import Dist, Name, PositiveCount, PositiveSeconds, Units
 from ..network.bus import Delivery
 from ..network.messages import (
     Alarm,
@@ -353,7 +353,7 @@ class MaterialConfig(ComputerConfig):
 
     kind: Literal["material"] = "material"
     handling: Dist = Field(description="Time from a request to the refill in the feeder, seconds.")
-    handlers: PositiveCount = Field(2, description="Material handlers working at once.")
+    handlers: Units = Field(2, description="Material handlers working at once.")
     mes: Name | None = Field(None, description="The MES computer that gets an inventory update per refill.")
 
     def references(self) -> list[tuple[tuple[str | int, ...], str, str]]:

@@ -108,11 +108,13 @@ def capacity_table(scn: Scenario) -> list[dict[str, Any]]:
                 ppm = supply.supplier_ppm if supply.supplier_ppm is not None else bom_ppm.get(supply.part, 0.0)
                 bad = ppm / 1e6
                 passing = (1.0 - bad) * (1.0 - cfg.false_reject) + bad * cfg.miss  # type: ignore[attr-defined]
-                per_unit += need * cfg.test.mean / passing  # type: ignore[attr-defined]
+                # nothing passes (every unit bad and none missed): no capacity
+                per_unit += need * cfg.test.mean / passing if passing > 0 else math.inf  # type: ignore[attr-defined]
         else:
             continue
         avail = _availability(cfg)
-        time = per_unit / servers / avail
+        # an availability that underflows to 0 (a mean time to failure of 1e-300 s) means no capacity
+        time = per_unit / servers / avail if avail > 0 else math.inf
         rows.append(
             {
                 "station": cfg.name,

@@ -16,14 +16,29 @@ import networkx as nx
 from ..cells.feeders import FeederConfig
 from ..cells.node import NODE_KINDS, EquipmentNode, NodeConfig
 from ..cells.routes import RouteSpec
+from ..config import bound_text
 from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
 from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration
 from ..urpp.config import UrppConfig
 from ..urpp.topology import build_esdn
+from .errors import ScenarioError
+from .locate import nearest_line
 from .schema import Scenario
 
-__all__ = ["Problem", "check", "check_faults", "fault_targets", "urpp_targets"]
+__all__ = [
+    "MAX_INTERVALS",
+    "Problem",
+    "check",
+    "check_faults",
+    "fault_targets",
+    "interval_error",
+    "interval_problem",
+    "urpp_targets",
+]
+
+#: Most time-series intervals in a run (``until / results.interval``).
+MAX_INTERVALS = 10**6
 
 Key = tuple[str | int, ...]
 
@@ -55,6 +70,7 @@ def check(scn: Scenario) -> list[Problem]:
     problems: list[Problem] = []
     for check_fn in (
         _check_presence,
+        _check_horizon,
         _check_names,
         _check_references,
         _check_routes,
@@ -92,6 +108,34 @@ def _check_presence(scn: Scenario) -> Iterator[Problem]:
             f"warm-up {format_duration(scn.meta.warmup)} is not before until {format_duration(scn.meta.until)}"
             " (expected warmup < until)",
         )
+
+
+def interval_problem(until_s: float, interval_s: float) -> str | None:
+    """Why a time series of ``interval_s`` over ``until_s`` is too long, or ``None``."""
+    if until_s / interval_s <= MAX_INTERVALS:
+        return None
+    most = bound_text(MAX_INTERVALS)
+    return (
+        f"an interval of {format_duration(interval_s)} over until {format_duration(until_s)} makes more than "
+        f"{most} intervals (expected at most {most}: a longer interval or a shorter horizon)"
+    )
+
+
+def interval_error(scn: Scenario, until_s: float) -> ScenarioError | None:
+    """The error of running ``scn`` to ``until_s`` with its ``results.interval``, if the series is too long."""
+    interval = scn.results.interval
+    why = interval_problem(until_s, interval) if interval is not None else None
+    if why is None:
+        return None
+    key = ("results", "interval")
+    return ScenarioError(scn.path, nearest_line(scn.positions, key), "results.interval", why)
+
+
+def _check_horizon(scn: Scenario) -> Iterator[Problem]:
+    interval = scn.results.interval
+    why = interval_problem(scn.meta.until, interval) if interval is not None else None
+    if why is not None:
+        yield Problem(None, None, ("results", "interval"), why)
 
 
 def _check_names(scn: Scenario) -> Iterator[Problem]:

@@ -34,7 +34,7 @@ from ..cells.routes import RouteSpec
 from ..cells.source import ScheduleEntry
 from ..cim.computers import COMPUTER_KINDS, CrashConfig
 from ..cim.machine_files import ProgramConfig
-from ..config import Config, DocType
+from ..config import Config, DocType, Real, Whole
 from ..faults.registry import FAULT_KINDS, NoParams
 from ..faults.spec import FaultSpec, TriggerConfig
 from ..network.topology import AreaConfig, LinkConfig, NetworkConfig, OutageConfig
@@ -73,7 +73,12 @@ SUBTABLES: tuple[type[Config], ...] = (
 
 
 def _doc_type(meta: list[Any]) -> DocType | None:
-    return next((m for m in meta if isinstance(m, DocType)), None)
+    for m in meta:
+        if isinstance(m, DocType):
+            return m
+        if isinstance(m, Whole | Real):
+            return m.doc
+    return None
 
 
 def _describe(annotation: Any, meta: list[Any] | None = None) -> tuple[str, str]:

@@ -11,15 +11,28 @@ node's ``to`` is the next node, and the last one keeps the table's ``to``.
 
 Expansion keeps, for every node it makes, where in the file it came from, so
 errors point at the right line.
+
+Bounds, checked before anything is copied: ``count`` is at most
+:data:`~factory.config.MAX_UNITS` (10,000), the tables of a scenario add up to at
+most :data:`~factory.config.MAX_NODES` (100,000) nodes and computers, and a
+``{i...}`` placeholder is at most :data:`MAX_FORMAT_WIDTH` characters wide.
 """
 
 from __future__ import annotations
 
 import copy
+import re
+import string
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["NODE_SECTIONS", "ExpandError", "Origin", "expand"]
+from ..config import MAX_NODES, MAX_UNITS
+
+__all__ = ["MAX_FORMAT_WIDTH", "NODE_SECTIONS", "ExpandError", "Origin", "expand"]
+
+#: Widest field a ``{i...}`` placeholder may ask for, characters.
+MAX_FORMAT_WIDTH = 100
+_NUMBERS = re.compile(r"\d+")
 
 #: Sections whose tables may use templates and repeats.
 NODE_SECTIONS = ("sources", "stations", "sinks", "computers")
@@ -51,8 +64,29 @@ class Origin:
         return (self.section, self.index, *key_path)
 
 
+def _check_widths(value: str, path: tuple[str | int, ...]) -> None:
+    """Refuse placeholders wider than :data:`MAX_FORMAT_WIDTH` before formatting allocates them."""
+    try:
+        fields = list(string.Formatter().parse(value))
+    except ValueError:
+        return  # malformed: str.format says so below
+    for _, _, spec, _ in fields:
+        if spec and "{" in spec:
+            raise ExpandError(
+                path, f"cannot format {value[:40]!r}: a placeholder inside a format (expected {{i}} or {{i:02d}})"
+            )
+        for number in _NUMBERS.findall(spec or ""):
+            if len(number) > 3 or int(number) > MAX_FORMAT_WIDTH:
+                raise ExpandError(
+                    path,
+                    f"cannot format {value[:40]!r}: width {number[:20]} is too wide "
+                    f"(expected placeholders like {{i}} or {{i:02d}}, at most {MAX_FORMAT_WIDTH} wide)",
+                )
+
+
 def _format(value: Any, i: int, path: tuple[str | int, ...]) -> Any:
     if isinstance(value, str) and "{i" in value:
+        _check_widths(value, path)
         try:
             return value.format(i=i)
         except (KeyError, ValueError, IndexError) as exc:
@@ -92,15 +126,40 @@ def _repeat_spec(value: Any, path: tuple[str | int, ...]) -> tuple[int, int, boo
             raise ExpandError((*path, "start"), f"got {_show(start)} (expected a whole number >= 0)")
         if not isinstance(chain, bool):
             raise ExpandError((*path, "chain"), f"got {_show(chain)} (expected true or false)")
+    sub = path if isinstance(value, int) else (*path, "count")
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        sub = path if isinstance(value, int) else (*path, "count")
         raise ExpandError(sub, f"got {_show(count)} (expected a whole number >= 1)")
+    if count > MAX_UNITS:
+        raise ExpandError(sub, f"got {count} (expected a whole number <= {MAX_UNITS})")
+    if start > 10**9:
+        raise ExpandError((*path, "start"), f"got {start} (expected a whole number <= 1e9)")
     return count, start, chain
+
+
+def _count_nodes(doc: dict[str, Any]) -> None:
+    """Refuse a document whose node tables would expand to more than :data:`~factory.config.MAX_NODES`."""
+    total = 0
+    for section in NODE_SECTIONS:
+        tables = doc.get(section)
+        if not isinstance(tables, list):
+            continue
+        for index, table in enumerate(tables):
+            n = 1
+            if isinstance(table, dict) and "repeat" in table:
+                n, _, _ = _repeat_spec(table["repeat"], (section, index, "repeat"))
+            total += n
+            if total > MAX_NODES:
+                raise ExpandError(
+                    (section, index, "repeat") if isinstance(table, dict) and "repeat" in table else (section, index),
+                    f"the scenario has more than {MAX_NODES} nodes and computers here "
+                    f"(expected at most {MAX_NODES} in a scenario)",
+                )
 
 
 def expand(raw: dict[str, Any]) -> tuple[dict[str, Any], dict[tuple[str, int], Origin]]:
     """Apply templates and repeats. Returns the expanded document and the origins
     of its node tables, keyed by (section, index in the expanded document)."""
+    _count_nodes(raw)
     doc = copy.deepcopy(raw)
     templates = doc.pop("templates", {})
     if not isinstance(templates, dict):

@@ -67,6 +67,8 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _toml_error(text, path, str(exc)) from None
+    except ValueError:  # tomllib: an integer of more than 4300 digits
+        raise _long_integer(text, path) from None
     positions = locate(text)
     overridden = apply_overrides(raw, overrides)
     try:
@@ -135,7 +137,7 @@ def parse_override(item: str) -> tuple[list[str | int], Any]:
     text = value.strip()
     try:
         parsed: Any = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, ValueError):  # ValueError: an integer of more than 4300 digits
         parsed = text
     return segments, parsed
 
@@ -215,6 +217,18 @@ def _toml_error(text: str, path: str, message: str) -> ScenarioError:
         line,
         _table_at(text, line),
         f"malformed TOML: {what} at column {col} (expected valid TOML)",
+    )
+
+
+def _long_integer(text: str, path: str) -> ScenarioError:
+    m = re.search(r"\d{4301,}", text)
+    line = text.count("\n", 0, m.start()) + 1 if m else 1
+    digits = len(m.group(0)) if m else 0
+    return ScenarioError(
+        path,
+        line,
+        _table_at(text, line),
+        f"got an integer of {digits} digits (expected a number of at most 4300 digits)",
     )
 
 
@@ -377,6 +391,8 @@ def _message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
         return f"got {got} (expected {ctx.get('expected')})", []
     if kind in ("bool_type", "bool_parsing"):
         return f"got {got} (expected true or false)", []
+    if kind == "finite_number":
+        return f"got {got} (expected a finite number)", []
     if kind.startswith(("float_", "int_")):
         return f"got {got} (expected a number)", []
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):

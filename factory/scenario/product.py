@@ -29,7 +29,7 @@ from pydantic import Field
 
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import BomLine, OptionSpec, PlanStep, Product
-from ..config import NAME_PATTERN, Config
+from ..config import MAX_COUNT, MAX_REAL, MAX_SECONDS, MAX_UNITS, NAME_PATTERN, Config, bound_text
 from .errors import ScenarioError
 from .locate import locate, nearest_line
 
@@ -83,23 +83,27 @@ PLAN_COLUMNS = ("seq", "operation", "device", "program", "description")
 MF_COLUMNS = ("device", "program", "version", "size_bytes", "load_s", "capability", "calibration")
 
 
-def _int(name: str, line: int, col: str, value: str, minimum: int) -> int:
+def _int(name: str, line: int, col: str, value: str, minimum: int, maximum: int = MAX_COUNT) -> int:
     try:
         v = int(value)
     except ValueError:
-        raise ScenarioError(name, line, col, f"got {value!r} (expected a whole number >= {minimum})") from None
+        raise ScenarioError(name, line, col, f"got {value[:40]!r} (expected a whole number >= {minimum})") from None
     if v < minimum:
         raise ScenarioError(name, line, col, f"got {v} (expected a whole number >= {minimum})")
+    if v > maximum:
+        raise ScenarioError(name, line, col, f"got {value[:40]} (expected a whole number <= {bound_text(maximum)})")
     return v
 
 
-def _float(name: str, line: int, col: str, value: str) -> float:
+def _float(name: str, line: int, col: str, value: str, maximum: float = MAX_REAL) -> float:
     try:
         v = float(value)
     except ValueError:
-        raise ScenarioError(name, line, col, f"got {value!r} (expected a number >= 0)") from None
+        raise ScenarioError(name, line, col, f"got {value[:40]!r} (expected a number >= 0)") from None
     if not (math.isfinite(v) and v >= 0):
-        raise ScenarioError(name, line, col, f"got {value!r} (expected a number >= 0)")
+        raise ScenarioError(name, line, col, f"got {value[:40]!r} (expected a number >= 0)")
+    if v > maximum:
+        raise ScenarioError(name, line, col, f"got {value[:40]} (expected a number <= {bound_text(maximum)})")
     return v
 
 
@@ -110,7 +114,9 @@ def _options(path: Path) -> tuple[OptionSpec, ...]:
         doc = tomllib.loads(text)
     except FileNotFoundError:
         raise ScenarioError(name, 0, "", "no such file (expected the product's variants.toml)") from None
-    except tomllib.TOMLDecodeError as exc:
+    except UnicodeDecodeError:
+        raise ScenarioError(name, 0, "", "not UTF-8 text (expected a TOML file in UTF-8)") from None
+    except (tomllib.TOMLDecodeError, ValueError) as exc:  # ValueError: an integer of over 4300 digits
         raise ScenarioError(name, 1, "document", f"malformed TOML: {exc} (expected valid TOML)") from None
     pos = locate(text)
     for key in doc:
@@ -212,7 +218,7 @@ def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
         if pn in seen_parts:
             raise ScenarioError(n, line, "part_number", f"duplicate part number {pn!r} (also line {seen_parts[pn]})")
         seen_parts[pn] = line
-        qty = _int(n, line, "qty", row["qty"], 1)
+        qty = _int(n, line, "qty", row["qty"], 1, MAX_UNITS)
         if row["presentation"] not in PRESENTATIONS:
             raise ScenarioError(
                 n, line, "presentation", f"got {row['presentation']!r} (expected one of: {', '.join(PRESENTATIONS)})"
@@ -275,7 +281,7 @@ def load_product(cfg: ProductConfig, scenario_path: str) -> Product:
                     program=row["program"],
                     version=_int(n, line, "version", row["version"], 1),
                     size_bytes=_int(n, line, "size_bytes", row["size_bytes"], 0),
-                    load=_float(n, line, "load_s", row["load_s"]),
+                    load=_float(n, line, "load_s", row["load_s"], MAX_SECONDS),
                     capability=row["capability"],
                     calibration=row["calibration"],
                 )

@@ -23,7 +23,7 @@ from ..cells.node import NODE_KINDS, Node, NodeConfig
 from ..cim.computers import COMPUTER_KINDS, Computer, ComputerConfig
 from ..cim.machine_files import ProgramConfig
 from ..cim.product import Product
-from ..config import Config, Count, Name, PositiveSeconds, Seconds, config_error
+from ..config import Config, Name, PositiveSeconds, Seconds, Seed, config_error
 from ..faults.spec import FaultSpec
 from ..network.topology import NetworkConfig
 from .economics import EconomicsConfig
@@ -54,7 +54,7 @@ class ScenarioMeta(Config):
     description: str = Field("", description="Free text.")
     until: PositiveSeconds = Field(description="Default horizon, seconds (`--until` overrides).")
     warmup: Seconds = Field(0.0, description="Statistics are reset at this time, seconds.")
-    seed: Count = Field(0, description="Default root seed (`--seed` overrides).")
+    seed: Seed = Field(0, description="Default root seed (`--seed` overrides).")
 
     @field_validator("name")
     @classmethod

@@ -23,12 +23,13 @@ from .recorder import EVENT_LEVELS, Recorder
 from .simulation import Simulation
 from .states import DOWN_STATES, STATE_NAMES, State, StateTracker, TimeWeighted
 from .streams import Streams, stream_entropy
-from .timeparse import DurationError, format_duration, parse_duration
+from .timeparse import MAX_DURATION_S, DurationError, format_duration, parse_duration
 
 __all__ = [
     "DISTRIBUTIONS",
     "DOWN_STATES",
     "EVENT_LEVELS",
+    "MAX_DURATION_S",
     "STATE_NAMES",
     "Distribution",
     "DistributionError",

@@ -19,7 +19,12 @@ Parameter names (what a scenario writes after ``dist = "..."``):
 =============  =====================================================
 
 Time-valued parameters (all but ``shape`` and ``weights``) accept duration
-strings when built with :func:`distribution_from_spec` (``time=True``).
+strings when built with :func:`distribution_from_spec` (``time=True``), and are at
+most 100 years (:data:`~factory.sim.timeparse.MAX_DURATION_S`). The other
+parameters are finite numbers of magnitude at most :data:`MAX_PARAMETER`; a
+Weibull ``shape`` is at least :data:`MIN_WEIBULL_SHAPE` and a lognormal ``sd`` at
+most :data:`MAX_LOGNORMAL_CV` times its ``mean``, so means, variances and draws stay
+finite.
 
 >>> d = distribution_from_spec({"dist": "exponential", "mean": "2m"})
 >>> d.mean
@@ -43,6 +48,9 @@ from .timeparse import DurationError, parse_duration
 
 __all__ = [
     "DISTRIBUTIONS",
+    "MAX_LOGNORMAL_CV",
+    "MAX_PARAMETER",
+    "MIN_WEIBULL_SHAPE",
     "Distribution",
     "DistributionError",
     "Empirical",
@@ -59,6 +67,12 @@ __all__ = [
 
 #: Draws fetched from the generator at once by a :class:`Sampler`.
 BATCH = 512
+#: Largest magnitude of a parameter that is not a time (``shape``, ``weights``).
+MAX_PARAMETER = 1e12
+#: Smallest Weibull shape: below it ``Gamma(1 + 2/shape)`` (the variance) overflows.
+MIN_WEIBULL_SHAPE = 0.1
+#: Largest coefficient of variation (``sd / mean``) of a lognormal.
+MAX_LOGNORMAL_CV = 1e6
 
 
 class DistributionError(ValueError):
@@ -271,6 +285,10 @@ class LogNormal(Distribution):
     def __post_init__(self) -> None:
         _positive("mean", self.m)
         _nonneg("sd", self.sd)
+        if self.sd > MAX_LOGNORMAL_CV * self.m:
+            raise DistributionError(
+                "sd", f"got {self.sd!r} (expected at most {MAX_LOGNORMAL_CV:g} times the mean {self.m!r})"
+            )
 
     @property
     def mean(self) -> float:
@@ -366,6 +384,8 @@ class Weibull(Distribution):
     def __post_init__(self) -> None:
         _positive("shape", self.shape)
         _positive("scale", self.scale)
+        if self.shape < MIN_WEIBULL_SHAPE:
+            raise DistributionError("shape", f"got {self.shape!r} (expected a value >= {MIN_WEIBULL_SHAPE:g})")
 
     @property
     def mean(self) -> float:
@@ -453,9 +473,14 @@ def _number(param: str, value: object, time: bool) -> float:
             raise DistributionError(param, str(exc)) from None
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise DistributionError(param, f"got {value!r} (expected a number)")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range
+        v = math.inf
     if not math.isfinite(v):
         raise DistributionError(param, f"got {value!r} (expected a finite number)")
+    if abs(v) > MAX_PARAMETER:
+        raise DistributionError(param, f"got {value!r} (expected a number of magnitude at most {MAX_PARAMETER:g})")
     return v
 
 

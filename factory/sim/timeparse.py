@@ -3,7 +3,8 @@
 All simulated time in ``factory`` is in **seconds** (float). Scenario files may
 write any duration as a number of seconds or as a string of one or more
 ``<number><unit>`` terms, with units ``ms``, ``s``, ``m`` (minutes), ``h``,
-``d`` and ``w`` (weeks).
+``d`` and ``w`` (weeks). No duration is longer than :data:`MAX_DURATION_S`
+(100 years of 365.25 days): horizons, times and distribution parameters alike.
 
 >>> parse_duration("90s")
 90.0
@@ -20,7 +21,10 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["UNIT_SECONDS", "DurationError", "format_duration", "parse_duration"]
+__all__ = ["MAX_DURATION_S", "UNIT_SECONDS", "DurationError", "format_duration", "parse_duration"]
+
+#: The longest duration accepted anywhere, seconds: 100 years of 365.25 days.
+MAX_DURATION_S = 100 * 365.25 * 86400.0
 
 #: Seconds per unit accepted in duration strings.
 UNIT_SECONDS: dict[str, float] = {
@@ -48,7 +52,8 @@ def parse_duration(value: object) -> float:
     of unit terms (``"90s"``, ``"5m"``, ``"2h"``, ``"1d"``, ``"1h30m"``,
     ``"250ms"``). Negative durations are allowed only as plain numbers or with a
     leading ``-`` on a unit string; whether they are acceptable is the caller's
-    decision. NaN and infinity are refused.
+    decision. NaN, infinity and durations longer than :data:`MAX_DURATION_S`
+    (100 years, either sign) are refused.
 
     Raises:
         DurationError: when ``value`` is not a duration.
@@ -56,7 +61,10 @@ def parse_duration(value: object) -> float:
     if isinstance(value, bool):
         raise DurationError(f"got {value!r} (expected a duration such as '90s', '5m', '2h' or seconds)")
     if isinstance(value, int | float):
-        seconds = float(value)
+        try:
+            seconds = float(value)
+        except OverflowError:  # an int beyond the float range
+            seconds = math.inf
     elif isinstance(value, str):
         seconds = _parse_string(value)
     else:
@@ -65,6 +73,8 @@ def parse_duration(value: object) -> float:
         )
     if not math.isfinite(seconds):
         raise DurationError(f"got {value!r} (expected a finite duration)")
+    if abs(seconds) > MAX_DURATION_S:
+        raise DurationError(f"got {value!r} (expected a duration of at most 100 years)")
     return seconds
 
 

@@ -4,11 +4,22 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Literal
 
 from pydantic import Field, model_validator
 
-from ..config import Config, Count, Name, PositiveCount, PositiveReal, PositiveSeconds, Probability, config_error
+from ..config import (
+    Config,
+    Name,
+    NonNegativeReal,
+    PositiveCount,
+    PositiveReal,
+    PositiveSeconds,
+    Probability,
+    SmallCount,
+    Units,
+    config_error,
+)
 from .nodes import NodeConfig
 from .switching import SwitchingConfig
 from .voting import VOTERS, voter_names
@@ -35,7 +46,8 @@ ROBOT_PIPELINE: tuple[TaskSpec, ...] = (
     TaskSpec(name="arm-control", service_s=1.0e-4, result_bits=128),
 )
 
-Tolerance = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+#: A voter tolerance, same unit as the values, 0 to 1e12.
+Tolerance = NonNegativeReal
 
 
 class UrppConfig(Config):
@@ -61,20 +73,18 @@ class UrppConfig(Config):
 
     doc_title = "URPP computer"
 
-    n_ports: PositiveCount = Field(
+    n_ports: Units = Field(
         16, description="Network ports N (a power of 2): one is the station, the rest are processor nodes."
     )
-    versions: PositiveCount = Field(
-        3, description="n, dissimilar versions of every task (odd, >= 3), each on its own node."
-    )
-    spares: Count = Field(2, description="Spare nodes to which a faulty node's versions move.")
+    versions: Units = Field(3, description="n, dissimilar versions of every task (odd, >= 3), each on its own node.")
+    spares: SmallCount = Field(2, description="Spare nodes to which a faulty node's versions move.")
     tasks: list[TaskSpec] = Field(default_factory=lambda: list(ROBOT_PIPELINE))
     mapping: dict[str, list[int]] | None = Field(
         None,
         description="Task name -> the n nodes of its versions (default: consecutive nodes); "
         "two versions of one task on one node are refused.",
     )
-    station_port: Count | None = Field(None, description="The station's port (default N - 1).")
+    station_port: SmallCount | None = Field(None, description="The station's port (default N - 1).")
     request_bits: PositiveCount = Field(128, description="Size of the station's request message, bits.")
     design_fault_probability: Probability = Field(
         0.0, description="q: probability that a version fails on an input (a software design fault)."

@@ -39,12 +39,12 @@ import logging
 import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import simpy
 from pydantic import Field
 
-from ..config import Config, PositiveSeconds, Probability
+from ..config import Config, NonNegativeReal, PositiveSeconds, Probability
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.simulation import Simulation
 
@@ -67,7 +67,8 @@ log = logging.getLogger(__name__)
 #: A node with a wrong-value fault emits ``value + NODE_FAULT_OFFSET * (index + 1)``.
 NODE_FAULT_OFFSET = 1.0e6
 
-Rate = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+#: A rate, 1/s, 0 to 1e12.
+Rate = NonNegativeReal
 Persistence = Literal["permanent", "transient"]
 Effect = Literal["wrong-value", "omission"]
 

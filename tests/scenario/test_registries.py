@@ -18,7 +18,7 @@ from factory.cells import NODE_KINDS, BuildContext, EquipmentConfig, EquipmentNo
 from factory.cells.node import register_node_kind
 from factory.cells.queues import Queue
 from factory.cim import COMPUTER_KINDS, CimContext, Computer, ComputerConfig, register_computer_kind
-from factory.config import PositiveCount, PositiveSeconds
+from factory.config import PositiveSeconds, Units
 from factory.scenario import scenario_model
 from factory.sim.part import Part
 from factory.sim.simulation import Simulation
@@ -71,7 +71,7 @@ class StamperConfig(EquipmentConfig):
 
     kind: Literal["stamper"] = "stamper"
     stroke: PositiveSeconds = Field(description="Time of one stroke, seconds.")
-    strokes: PositiveCount = Field(1, description="Strokes per part.")
+    strokes: Units = Field(1, description="Strokes per part.")
 
 
 class Stamper(EquipmentNode):
@@ -107,7 +107,7 @@ class TallyConfig(ComputerConfig):
     """A computer that counts the parts its devices finish, in lots of ``every``."""
 
     kind: Literal["tally"] = "tally"
-    every: PositiveCount = Field(10, description="Parts in a lot.")
+    every: Units = Field(10, description="Parts in a lot.")
 
 
 class Tally(Computer):
@@ -174,8 +174,8 @@ def test_kinds_registered_after_a_load_are_accepted_by_the_next(registrations: R
     # the new kinds' own configuration types validate their keys
     with pytest.raises(factory.ScenarioError, match=r"stations\[0\]\.strokes: got 0 \(expected a whole number >= 1\)"):
         factory.loads_scenario(NEW_KINDS.replace("strokes = 2", "strokes = 0"))
-    with pytest.raises(factory.ScenarioError, match=r"computers\[0\]\.every: got 0 \(expected a whole number >= 1\)"):
-        factory.loads_scenario(NEW_KINDS.replace("every = 3", "every = 0"))
+    with pytest.raises(factory.ScenarioError, match=r"computers\[0\]\.every: got 20000 \(expected a whole number <= "):
+        factory.loads_scenario(NEW_KINDS.replace("every = 3", "every = 20000"))
 
     registrations.undo()
     assert scenario_model() is before  # cached by the registries' contents
