@@ -103,7 +103,7 @@ MAX_SECONDS = MAX_DURATION_S
 MAX_REAL = 1e12
 #: Largest magnitude of an amount of money, $.
 MAX_MONEY = 1e15
-#: Largest root seed (a signed 64-bit integer, as results store it).
+#: Largest root seed (a signed 64-bit integer, as the campaign tables store it).
 MAX_SEED = 2**63 - 1
 #: Longest name, characters.
 MAX_NAME_LENGTH = 200

@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 import simpy
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..cells.motion import MotionResult
-from ..config import Name, PositiveSeconds
+from ..config import Name, PositiveSeconds, config_error
 from ..faults.spec import FaultSpec
 from ..sim.simulation import Simulation
 from ..urpp.config import UrppConfig
@@ -59,6 +59,17 @@ class UrppScenarioConfig(UrppConfig):
         "each on a group of `versions` URPP nodes (the `node` fault model, one repairer), down while "
         "fewer than a majority of them are up.",
     )
+
+    @model_validator(mode="after")
+    def _reports_fit(self) -> UrppScenarioConfig:
+        header = self.network.header_bits
+        if self.diagnosis is not None and self.diagnosis.report_bits < header:
+            raise config_error(
+                f"got {header} bits, longer than a message (diagnosis report_bits = {self.diagnosis.report_bits}) "
+                "(expected a header no longer than every message)",
+                sub="network.header_bits",
+            )
+        return self
 
 
 #: The KPIs a run with a URPP reports.

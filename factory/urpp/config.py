@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -18,13 +18,14 @@ from ..config import (
     Probability,
     SmallCount,
     Units,
+    Whole,
     config_error,
 )
 from .nodes import NodeConfig
 from .switching import SwitchingConfig
 from .voting import VOTERS, voter_names
 
-__all__ = ["ROBOT_PIPELINE", "TaskSpec", "UrppConfig", "coincident_failure_probability"]
+__all__ = ["MAX_PORTS", "ROBOT_PIPELINE", "TaskSpec", "UrppConfig", "coincident_failure_probability"]
 
 
 class TaskSpec(Config):
@@ -48,6 +49,8 @@ ROBOT_PIPELINE: tuple[TaskSpec, ...] = (
 
 #: A voter tolerance, same unit as the values, 0 to 1e12.
 Tolerance = NonNegativeReal
+#: Most ports of a URPP network (its switches and nodes are simulated one by one).
+MAX_PORTS = 1024
 
 
 class UrppConfig(Config):
@@ -73,8 +76,9 @@ class UrppConfig(Config):
 
     doc_title = "URPP computer"
 
-    n_ports: Units = Field(
-        16, description="Network ports N (a power of 2): one is the station, the rest are processor nodes."
+    n_ports: Annotated[int, Whole(1, MAX_PORTS)] = Field(
+        16,
+        description="Network ports N (a power of 2, at most 1024): one is the station, the rest are processor nodes.",
     )
     versions: Units = Field(3, description="n, dissimilar versions of every task (odd, >= 3), each on its own node.")
     spares: SmallCount = Field(2, description="Spare nodes to which a faulty node's versions move.")
@@ -154,6 +158,17 @@ class UrppConfig(Config):
                             "(expected n different nodes)",
                             sub=f"mapping.{task}",
                         )
+        header = self.network.header_bits
+        shortest = min(
+            [("request_bits", self.request_bits)] + [(f"{t.name} result_bits", t.result_bits) for t in self.tasks],
+            key=lambda m: m[1],
+        )
+        if shortest[1] < header:
+            raise config_error(
+                f"got {header} bits, longer than a message ({shortest[0]} = {shortest[1]}) "
+                "(expected a header no longer than every message)",
+                sub="network.header_bits",
+            )
         used = {node for nodes in self.node_map() for node in nodes}
         free = ports - 1 - len(used)
         if self.spares > free:

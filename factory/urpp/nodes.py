@@ -39,16 +39,27 @@ import logging
 import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import simpy
-from pydantic import Field
+from pydantic import Field, PlainValidator, WithJsonSchema
 
-from ..config import Config, NonNegativeReal, PositiveSeconds, Probability
+from ..config import (
+    MAX_SECONDS,
+    Config,
+    DocType,
+    PositiveSeconds,
+    Probability,
+    Real,
+    config_error,
+    show_value,
+)
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.simulation import Simulation
 
 __all__ = [
+    "MAX_RATE_PER_S",
+    "MIN_RATE_PER_S",
     "NODE_FAULT_OFFSET",
     "FaultEpisode",
     "NodeConfig",
@@ -67,8 +78,29 @@ log = logging.getLogger(__name__)
 #: A node with a wrong-value fault emits ``value + NODE_FAULT_OFFSET * (index + 1)``.
 NODE_FAULT_OFFSET = 1.0e6
 
-#: A rate, 1/s, 0 to 1e12.
-Rate = NonNegativeReal
+
+#: Smallest rate of faults other than 0, 1/s: one per 100 years (the mean time between them is a duration).
+MIN_RATE_PER_S = 1.0 / MAX_SECONDS
+#: Largest rate of faults, 1/s: one per millisecond (each fault is an episode kept in the records).
+MAX_RATE_PER_S = 1000.0
+
+
+def _rate(value: Any) -> float:
+    rate = Real(0.0, MAX_RATE_PER_S)(value)
+    if 0.0 < rate < MIN_RATE_PER_S:
+        raise config_error(
+            f"got {show_value(value)} (expected 0 or at least one per 100 years, {MIN_RATE_PER_S:.3g}/s)"
+        )
+    return rate
+
+
+#: A rate of faults, 1/s: 0, or one per 100 years to one per millisecond.
+Rate = Annotated[
+    float,
+    PlainValidator(_rate),
+    WithJsonSchema({"type": "number"}),
+    DocType(f"0 or a number in [{MIN_RATE_PER_S:.3g}, {MAX_RATE_PER_S:g}]", "1/s"),
+]
 Persistence = Literal["permanent", "transient"]
 Effect = Literal["wrong-value", "omission"]
 
