@@ -4,7 +4,7 @@ from .build import Model, build
 from .check import flow_graph
 from .errors import ScenarioError, format_path
 from .loader import apply_overrides, load, loads, parse_override
-from .schema import ResultsConfig, Scenario, ScenarioMeta, scenario_model
+from .schema import ResultsConfig, Scenario, ScenarioMeta, registry_key, scenario_model
 
 __all__ = [
     "Model",
@@ -19,5 +19,6 @@ __all__ = [
     "load",
     "loads",
     "parse_override",
+    "registry_key",
     "scenario_model",
 ]

@@ -8,7 +8,7 @@ stray characters. Each case runs ``factory validate`` on the mutated copy and, w
 it validates, a short ``factory run``, each in a process of its own with a 60 s wall
 limit and a 2 GiB address space (``tests/scenario/fork_server.py`` forks them from
 one interpreter that imported ``factory`` once). The only acceptable outcomes are
-success (exit 0, no traceback) and the one-line error (exit 2, one stderr line that
+success (exit 0, no traceback or warning) and the one-line error (exit 2, one stderr line that
 starts with ``error: ``).
 
 ``FACTORY_FUZZ_CASES`` (default :data:`CASES`) and ``FACTORY_FUZZ_SEED`` change how
@@ -37,8 +37,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
 SERVER = Path(__file__).resolve().parent / "fork_server.py"
 
-#: Cases of the default run (about 40 s on the 2-core reference machine).
-CASES = int(os.environ.get("FACTORY_FUZZ_CASES", "150"))
+#: Cases of the default run (about 40 s on the 2-core reference machine, the fork server included).
+CASES = int(os.environ.get("FACTORY_FUZZ_CASES", "200"))
 #: Seed of the mutator.
 SEED = int(os.environ.get("FACTORY_FUZZ_SEED", "14"))
 #: Horizon of the short run of a case that validates.
@@ -52,8 +52,8 @@ DATA_FILES = {
     "bandit/variants.toml": "bandit.toml",
 }
 
-#: Values written in place of a TOML value.
-TOML_VALUES = (
+#: Numbers written in place of a TOML value: huge, tiny, negative, zero, NaN and infinity spellings.
+NUMBERS = (
     "99999999999999999999",
     "-99999999999999999999",
     "9" * 5000,
@@ -66,6 +66,7 @@ TOML_VALUES = (
     "1e300",
     "-1e300",
     "1e16",
+    "1e12",
     "nan",
     "+nan",
     "inf",
@@ -76,8 +77,12 @@ TOML_VALUES = (
     "-0.0",
     "5e-324",
     "1e-300",
+    "1e-9",
     "1",
     "2.5",
+)
+#: Durations written in place of a TOML value.
+DURATIONS = (
     '"nan"',
     '"inf"',
     '"-inf"',
@@ -85,8 +90,15 @@ TOML_VALUES = (
     '"1e400s"',
     '"99999999999999999999d"',
     '"1e300w"',
+    '"5300w"',
+    '"1e-300s"',
     '"0s"',
+    '"0ms"',
     '"-5m"',
+    '"1h1h"',
+)
+#: Other values: wrong types, long strings, tables.
+OTHERS = (
     '""',
     '"x"',
     '"' + "x" * 5000 + '"',
@@ -101,9 +113,12 @@ TOML_VALUES = (
     '{ dist = "fixed", value = "nan" }',
     '{ dist = "exponential", mean = "1e-300s" }',
     '{ dist = "weibull", shape = 1e-300, scale = "1h" }',
+    '{ dist = "lognormal", mean = 5e-324, sd = "1h" }',
     "{ count = 99999999999999999999 }",
     "1979-05-27T07:32:00Z",
 )
+#: Every value written in place of a TOML value.
+TOML_VALUES = NUMBERS + DURATIONS + OTHERS
 #: Values written in place of a CSV cell.
 CSV_VALUES = (
     "99999999999999999999",
@@ -153,10 +168,23 @@ def _content(lines: list[str]) -> list[int]:
     return [i for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
 
 
+_DURATION = re.compile(r'^"[-+]?[\d.]+(ms|s|m|min|h|d|w)"$')
+
+
+def _value_for(rng: random.Random, token: str) -> str:
+    """A value to write in place of ``token``: mostly of its own kind (number, duration, other)."""
+    if token[0] not in "\"'tf":
+        groups = (NUMBERS, DURATIONS, OTHERS), (75, 15, 10)
+    elif _DURATION.match(token):
+        groups = (DURATIONS, NUMBERS, OTHERS), (55, 35, 10)
+    else:
+        groups = (OTHERS, NUMBERS, DURATIONS), (50, 25, 25)
+    return rng.choice(rng.choices(groups[0], weights=groups[1])[0])
+
+
 def _replace_toml(rng: random.Random, lines: list[str]) -> str:
     i = rng.choice([k for k in _content(lines) if "=" in lines[k] or _TOKEN.search(lines[k])])
     line = lines[i]
-    value = rng.choice(TOML_VALUES)
     eq = line.find("=")
     tokens: list[re.Match[str]] = []
     for m in _TOKEN.finditer(line):
@@ -164,10 +192,12 @@ def _replace_toml(rng: random.Random, lines: list[str]) -> str:
             break
         if m.start() > eq:
             tokens.append(m)
-    if tokens and (eq < 0 or rng.random() < 0.7):
+    if tokens and (eq < 0 or rng.random() < 0.8):
         m = rng.choice(tokens)
+        value = _value_for(rng, m.group(0))
         lines[i] = line[: m.start()] + value + line[m.end() :]
         return f"line {i + 1}: {m.group(0)[:40]!r} -> {value[:40]!r}"
+    value = rng.choice(TOML_VALUES)
     if eq < 0:
         lines[i] = value
     else:
@@ -192,7 +222,7 @@ def _replace_csv(rng: random.Random, lines: list[str]) -> str:
 def _mutate(rng: random.Random, text: str, is_csv: bool) -> tuple[str, str]:
     lines = _lines(text)
     content = _content(lines) or [0]
-    op = rng.choices(("replace", "delete", "swap", "repeat", "stray"), weights=(55, 12, 10, 8, 15))[0]
+    op = rng.choices(("replace", "delete", "swap", "repeat", "stray"), weights=(70, 9, 7, 4, 10))[0]
     if op == "replace":
         what = (_replace_csv if is_csv else _replace_toml)(rng, lines)
     elif op == "delete":
@@ -232,7 +262,7 @@ def cases(n: int, seed: int = SEED) -> Iterator[Case]:
         file, scenario, _ = rng.choices(files, weights=[w for _, _, w in files])[0]
         text = texts[file]
         what: list[str] = []
-        for _ in range(rng.choices((1, 2, 3), weights=(70, 20, 10))[0]):
+        for _ in range(rng.choices((1, 2, 3), weights=(80, 15, 5))[0]):
             text, w = _mutate(rng, text, file.endswith(".csv"))
             what.append(w)
         yield Case(index, file, scenario, text, tuple(what))
@@ -293,7 +323,7 @@ def verdict(out: dict[str, Any]) -> str | None:
     if "Traceback" in err:
         return "a traceback"
     if out["rc"] == 0:
-        return None
+        return "a warning (overflow, division by zero, ...)" if "Warning:" in err else None
     if out["rc"] != 2:
         return f"exit {out['rc']}"
     if len(lines) != 1 or not lines[0].startswith("error: "):
@@ -314,7 +344,7 @@ def run_case(server: ForkServer, case: Case, tmp: Path) -> str | None:
     try:
         steps = (
             ["validate", case.scenario],
-            ["run", case.scenario, "--until", RUN_UNTIL, "--warmup", "0", "--out", "out", "--progress", "never"],
+            ["run", case.scenario, "--until", RUN_UNTIL, "--warmup", "0", "--out", "out"],
         )
         for argv in steps:
             out = server.run(argv, work)
