@@ -29,7 +29,20 @@ from typing import Annotated, Any
 
 from pydantic import Field, PlainValidator, WithJsonSchema, field_validator, model_validator
 
-from ..config import Config, Count, DocType, Name, PositiveCount, PositiveSeconds, Seconds, config_error, show_value
+from ..config import (
+    MAX_SECONDS,
+    MAX_UNITS,
+    Config,
+    DocType,
+    Name,
+    PositiveSeconds,
+    Seconds,
+    Units,
+    Whole,
+    config_error,
+    show_value,
+)
+from ..config import MAX_SEED as SCENARIO_MAX_SEED
 from ..faults.spec import FaultSpec
 from ..reports.campaign_report import CAMPAIGN_META_COLUMNS
 from ..scenario.errors import ScenarioError
@@ -56,7 +69,7 @@ __all__ = [
 ]
 
 #: Replications per design point, at most.
-MAX_REPLICATIONS = 10_000
+MAX_REPLICATIONS = MAX_UNITS
 #: Design points (factor values x fault sets), at most.
 MAX_DESIGN_POINTS = 10_000
 #: Factors of a campaign, at most.
@@ -65,10 +78,10 @@ MAX_FACTORS = 100
 MAX_FAULTS = 10_000
 #: Mission conditions, at most.
 MAX_CONDITIONS = 1_000
-#: The campaign's horizon and warm-up, at most 100 years of 365 days (s).
-MAX_HORIZON_S = 100 * 365 * 86_400
-#: The base seed, at most (every replication's seed fits a 64-bit integer).
-MAX_SEED = 10**18
+#: The campaign's horizon and warm-up, at most (s): the bound of every duration.
+MAX_HORIZON_S = MAX_SECONDS
+#: The base seed, at most (every replication's seed, seed + r, is a scenario seed).
+MAX_SEED = SCENARIO_MAX_SEED - MAX_UNITS
 #: A mission bound, at most this in magnitude.
 MAX_BOUND = 10**15
 
@@ -108,17 +121,17 @@ class CampaignTable(Config):
 
     name: Name = Field(description="Name of the campaign (in the results and the report).")
     scenario: str = Field(description="The scenario file, relative to the campaign file.")
-    replications: Annotated[PositiveCount, Field(le=MAX_REPLICATIONS)] = Field(
+    replications: Units = Field(
         description=f"Replications (seeds) of every design point, at most {MAX_REPLICATIONS:,} (`--replications`)."
     )
-    until: Annotated[PositiveSeconds, Field(le=MAX_HORIZON_S)] | None = Field(
+    until: PositiveSeconds | None = Field(
         None, description="Horizon of every run, at most 100 years (default: the scenario's; `--until`)."
     )
-    warmup: Annotated[Seconds, Field(le=MAX_HORIZON_S)] | None = Field(
+    warmup: Seconds | None = Field(
         None, description="End of the warm-up, before the horizon at every point (default: the scenario's)."
     )
-    seed: Annotated[Count, Field(le=MAX_SEED)] | None = Field(
-        None, description="Base seed: replication r runs with seed + r, at most 10^18 (default: the scenario's)."
+    seed: Annotated[int, Whole(0, MAX_SEED)] | None = Field(
+        None, description="Base seed: replication r runs with seed + r, at most 2^63 - 10^4 (default: the scenario's)."
     )
     baseline: str | None = Field(None, description="The design point the others are compared with (default: point 0).")
 

@@ -30,6 +30,7 @@ from .locate import Path, locate
 from .product import load_product
 from .schema import Scenario, scenario_model
 from .translate import located as _located
+from .translate import long_integer_error as _long_integer
 from .translate import problem_error as _problem_error
 from .translate import toml_error as _toml_error
 from .translate import translate as _translate
@@ -74,6 +75,8 @@ def loads(text: str, path: str = "<memory>", overrides: Sequence[str] = (), *, s
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _toml_error(text, path, str(exc)) from None
+    except ValueError:  # tomllib: an integer of more than 4300 digits
+        raise _long_integer(text, path) from None
     positions = locate(text)
     overridden = apply_overrides(raw, overrides)
     try:
@@ -143,7 +146,7 @@ def parse_override(item: str) -> tuple[list[str | int], Any]:
     text = value.strip()
     try:
         parsed: Any = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, ValueError):  # ValueError: an integer of more than 4300 digits
         parsed = text
     return segments, parsed
 

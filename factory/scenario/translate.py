@@ -40,7 +40,7 @@ from .expand import NODE_SECTIONS, Origin
 from .locate import Path, nearest_line
 from .schema import Scenario
 
-__all__ = ["located", "problem_error", "pydantic_message", "toml_error", "translate"]
+__all__ = ["located", "long_integer_error", "problem_error", "pydantic_message", "toml_error", "translate"]
 
 _AT_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
@@ -66,6 +66,19 @@ def toml_error(text: str, path: str, message: str) -> ScenarioError:
         line,
         _table_at(text, line),
         f"malformed TOML: {what} at column {col} (expected valid TOML)",
+    )
+
+
+def long_integer_error(text: str, path: str) -> ScenarioError:
+    """tomllib refuses integers of more than 4300 digits with a ValueError: the one line for it."""
+    m = re.search(r"\d{4301,}", text)
+    line = text.count("\n", 0, m.start()) + 1 if m else 1
+    digits = len(m.group(0)) if m else 0
+    return ScenarioError(
+        path,
+        line,
+        _table_at(text, line),
+        f"got an integer of {digits} digits (expected a number of at most 4300 digits)",
     )
 
 
@@ -231,6 +244,8 @@ def pydantic_message(err: dict[str, Any]) -> tuple[str, list[str | int]]:
         return f"got {got} (expected {ctx.get('expected')})", []
     if kind in ("bool_type", "bool_parsing"):
         return f"got {got} (expected true or false)", []
+    if kind == "finite_number":
+        return f"got {got} (expected a finite number)", []
     if kind.startswith(("float_", "int_")):
         return f"got {got} (expected a number)", []
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):

@@ -29,10 +29,10 @@ from __future__ import annotations
 from typing import Any
 
 import simpy
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..cells.core.motion import MotionResult
-from ..config import Name, PositiveSeconds
+from ..config import Name, PositiveSeconds, config_error
 from ..faults.spec import FaultSpec
 from ..sim.simulation import Simulation
 from ..urpp.config import UrppConfig
@@ -58,6 +58,17 @@ class UrppScenarioConfig(UrppConfig):
         "each on a group of `versions` URPP nodes (the `node` fault model, one repairer), down while "
         "fewer than a majority of them are up.",
     )
+
+    @model_validator(mode="after")
+    def _reports_fit(self) -> UrppScenarioConfig:
+        header = self.network.header_bits
+        if self.diagnosis is not None and self.diagnosis.report_bits < header:
+            raise config_error(
+                f"got {header} bits, longer than a message (diagnosis report_bits = {self.diagnosis.report_bits}) "
+                "(expected a header no longer than every message)",
+                sub="network.header_bits",
+            )
+        return self
 
 
 #: Columns of the URPP's table (``urpp.parquet``): one row per record; docs/results.md and

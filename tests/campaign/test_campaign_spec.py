@@ -132,17 +132,17 @@ CASES = [
     (
         HEAD.replace("replications = 2", "replications = 10001"),
         "",
-        "4: campaign.replications: got 10001 (expected a value <= 10000)",
+        "4: campaign.replications: got 10001 (expected a whole number <= 10000)",
     ),
     (
         HEAD.replace('until = "1h"', 'until = "40000d"'),
         "",
-        "5: campaign.until: got '40000d' (expected a value <= 3153600000 s)",
+        "5: campaign.until: got '40000d' (expected a duration of at most 100 years)",
     ),
     (
-        HEAD + "seed = 2000000000000000000\n",
+        HEAD + "seed = 10000000000000000000\n",
         "",
-        "7: campaign.seed: got 2000000000000000000 (expected a value <= 1000000000000000000)",
+        "7: campaign.seed: got 10000000000000000000 (expected a whole number <= 9223372036854765807)",
     ),
     (
         HEAD,
@@ -225,7 +225,7 @@ def test_bad_campaign_files(
         ),
         (["--replications", "0"], "--replications: got 0 (expected a whole number >= 1)"),
         (["--replications", "10001"], "--replications: got 10001 (expected at most 10000)"),
-        (["--until", "40000d"], "--until: got '40000d' (expected at most 100 years)"),
+        (["--until", "40000d"], "--until: got '40000d' (expected a duration of at most 100 years)"),
         (["--workers", "0"], "--workers: got 0 (expected a whole number >= 1)"),
         (["--scheduler", "localhost"], "--scheduler: got 'localhost' (expected an address such as tcp://HOST:PORT)"),
     ],

@@ -8,11 +8,10 @@ from typing import Any
 
 from pydantic import Field
 
-from ...config import Config, Fraction
+from ...config import Config, Fraction, NonNegativeReal
 from ...faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from .placer import Placer
 from .robot import Robot
-from .robot_model import NonNegReal
 
 __all__ = ["GripperWear", "GripperWearParams", "Miscalibration", "MiscalibrationParams"]
 
@@ -22,8 +21,8 @@ class MiscalibrationParams(Config):
 
     doc_title = "miscalibration parameters"
 
-    length_sigma_mm: NonNegReal = Field(0.3, description="Drift of the link lengths, standard deviation, mm.")
-    angle_sigma_mrad: NonNegReal = Field(0.5, description="Drift of the link angles, standard deviation, mrad.")
+    length_sigma_mm: NonNegativeReal = Field(0.3, description="Drift of the link lengths, standard deviation, mm.")
+    angle_sigma_mrad: NonNegativeReal = Field(0.5, description="Drift of the link angles, standard deviation, mrad.")
 
 
 @register_fault_kind

@@ -10,19 +10,18 @@ stations that carry it. Units are in the field names: mm, kg, N, m/s^2, s, mrad.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from pydantic import Field, PlainValidator, WithJsonSchema, model_validator
+from pydantic import Field, model_validator
 
 from ...config import (
     Config,
-    Count,
-    DocType,
     Name,
-    PositiveCount,
+    NonNegativeReal,
     PositiveReal,
     PositiveSeconds,
-    _real,
+    SmallCount,
+    Units,
     config_error,
 )
 from ...config import Dist as DistType
@@ -30,11 +29,7 @@ from ...robots.insertion import SEED_CASE
 from ...sim.distributions import Uniform
 from .surrogate import GripSpec, InsertSpec
 
-__all__ = ["NonNegReal", "RobotModelConfig", "check_robot_model"]
-
-NonNegReal = Annotated[
-    float, PlainValidator(lambda v: _real(v, False)), WithJsonSchema({"type": "number"}), DocType("number >= 0")
-]
+__all__ = ["RobotModelConfig", "check_robot_model"]
 
 
 class RobotModelConfig(Config):
@@ -54,29 +49,31 @@ class RobotModelConfig(Config):
         "outcome tables built from physics runs, cached on disk.",
     )
     mass_kg: PositiveReal = Field(0.1, description="Nominal part mass, kg.")
-    mass_tolerance: NonNegReal = Field(0.1, description="Part mass tolerance, share of the mass (uniform +-).")
+    mass_tolerance: NonNegativeReal = Field(0.1, description="Part mass tolerance, share of the mass (uniform +-).")
     mu: PositiveReal = Field(0.5, description="Mean finger-part friction coefficient.")
-    mu_sigma: NonNegReal = Field(0.05, description="Standard deviation of the friction of a grasp.")
+    mu_sigma: NonNegativeReal = Field(0.05, description="Standard deviation of the friction of a grasp.")
     force_n: PositiveReal = Field(1.5, description="Squeeze force per finger (the initial one in active modes), N.")
     grip_mode: Literal["passive", "slip", "shear"] = Field(
         "passive", description="Grip control: `passive`, `slip` (direct slip) or `shear` (inferred slip)."
     )
     crush_limit_n: PositiveReal = Field(20.0, description="Finger force that crushes the part, N.")
     accel_m_s2: PositiveReal = Field(1.0, description="Peak acceleration of the arm's moves, m/s^2.")
-    lift_mm: NonNegReal = Field(100.0, description="Lift height of a grip episode, mm.")
-    transfer_mm: NonNegReal = Field(200.0, description="Horizontal transfer of a grip episode, mm.")
-    wear_per_op: NonNegReal = Field(0.0, description="Mean grip force share lost to wear per operation.")
-    retries: Count = Field(2, description="Re-picks of a dropped part before it is lost.")
+    lift_mm: NonNegativeReal = Field(100.0, description="Lift height of a grip episode, mm.")
+    transfer_mm: NonNegativeReal = Field(200.0, description="Horizontal transfer of a grip episode, mm.")
+    wear_per_op: NonNegativeReal = Field(0.0, description="Mean grip force share lost to wear per operation.")
+    retries: SmallCount = Field(2, description="Re-picks of a dropped part before it is lost.")
     place_tolerance_mm: PositiveReal = Field(
         0.5, description="Placement error beyond which a placement is a defect, mm."
     )
-    repeatability_mm: NonNegReal = Field(0.02, description="Repeatability, standard deviation per axis, mm.")
-    asbuilt_length_sigma_mm: NonNegReal = Field(0.5, description="As-built length errors, standard deviation, mm.")
-    asbuilt_angle_sigma_mrad: NonNegReal = Field(1.0, description="As-built angle errors, standard deviation, mrad.")
-    targets: PositiveCount = Field(8, description="Placement poses the robot is programmed with.")
-    calibration_points: PositiveCount = Field(20, description="Points measured per joint in a calibration run.")
+    repeatability_mm: NonNegativeReal = Field(0.02, description="Repeatability, standard deviation per axis, mm.")
+    asbuilt_length_sigma_mm: NonNegativeReal = Field(0.5, description="As-built length errors, standard deviation, mm.")
+    asbuilt_angle_sigma_mrad: NonNegativeReal = Field(
+        1.0, description="As-built angle errors, standard deviation, mrad."
+    )
+    targets: Units = Field(8, description="Placement poses the robot is programmed with.")
+    calibration_points: Units = Field(20, description="Points measured per joint in a calibration run.")
     calibration_point_time: PositiveSeconds = Field(5.0, description="Time per calibration point, seconds.")
-    calibration_noise_mm: NonNegReal = Field(0.02, description="Calibration instrument noise per axis, mm.")
+    calibration_noise_mm: NonNegativeReal = Field(0.02, description="Calibration instrument noise per axis, mm.")
     reteach: DistType = Field(
         default_factory=lambda: Uniform(1200.0, 1800.0),
         description="Time to re-teach a replaced robot, seconds (default 20-30 min, uniform).",
@@ -85,7 +82,7 @@ class RobotModelConfig(Config):
         default_factory=list, description="Failure modes (or `injected`) whose repair replaces the robot."
     )
     insertion: bool = Field(False, description="Whether each placement is a peg-in-hole insertion (seed case).")
-    insert_mu: NonNegReal = Field(0.1, description="Peg-hole friction coefficient.")
+    insert_mu: NonNegativeReal = Field(0.1, description="Peg-hole friction coefficient.")
     insert_depth_mm: PositiveReal = Field(30.0, description="Insertion depth, mm.")
     max_push_n: PositiveReal = Field(100.0, description="Thrust limit of the robot for the jamming check, N.")
     cache_dir: str | None = Field(
