@@ -55,11 +55,13 @@ from .reports.orders import order_backlog
 from .reports.results import RunTables, live_kpis, run_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
-from .scenario.check import check_faults, interval_error
+from .scenario.check import check_faults
 from .scenario.economics import EconomicsConfig
 from .scenario.errors import ScenarioError, format_path
+from .scenario.horizon import horizon_problems
 from .scenario.loader import load
 from .scenario.schema import Scenario
+from .scenario.translate import problem_error
 from .scenario.urpp import URPP_COLUMNS
 from .sim.recorder import EVENT_LEVELS
 from .sim.simulation import Simulation
@@ -273,10 +275,10 @@ def run(
     if level not in EVENT_LEVELS:
         raise ValueError(f"events must be one of {', '.join(EVENT_LEVELS)}, got {level!r}")
     interval = scn.results.interval or default_interval(until_s)
-    too_long = interval_error(scn, until_s)
-    if too_long is not None:
-        raise too_long
-    extra = _fault_specs(scn, faults)
+    too_big = horizon_problems(scn, until_s)
+    if too_big:
+        raise problem_error(too_big, scn, [])
+    extra = _fault_specs(scn, faults, until_s)
 
     request = transport.agents()
     windows = 0.0
@@ -381,8 +383,11 @@ def run(
             model.bus.close()
 
 
-def _fault_specs(scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]]) -> tuple[FaultSpec, ...]:
-    """``faults`` validated as a scenario's ``[[faults]]`` (errors name ``faults[i].field``)."""
+def _fault_specs(
+    scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]], until_s: float | None = None
+) -> tuple[FaultSpec, ...]:
+    """``faults`` validated as a scenario's ``[[faults]]`` for a run to ``until_s`` (s; default the
+    scenario's), errors naming ``faults[i].field``."""
     from pydantic import ValidationError
 
     specs: list[FaultSpec] = []
@@ -399,7 +404,7 @@ def _fault_specs(scn: Scenario, faults: Sequence[FaultSpec | dict[str, Any]]) ->
             if sub:
                 loc = (*loc, *(int(p) if p.isdigit() else p for p in str(sub).split(".")))
             raise ScenarioError("<faults>", 0, format_path(loc), str(err.get("msg", exc))) from None
-    problems = check_faults(scn, specs)
+    problems = check_faults(scn, specs, until_s=until_s)
     if problems:
         raise ScenarioError("<faults>", 0, format_path(problems[0].key), problems[0].message)
     return tuple(specs)

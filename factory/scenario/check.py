@@ -8,7 +8,6 @@ on a document that passed schema validation.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
 from typing import Any, cast
 
 import networkx as nx
@@ -20,42 +19,23 @@ from ..cells.feeding.components import FeederConfig
 from ..cells.robotics.placer import PlacerConfig
 from ..cells.robotics.robot import RobotConfig
 from ..cells.stations.assembly import AssemblyConfig
-from ..config import bound_text
 from ..faults.registry import FAULT_KINDS, TARGET_CLASSES
 from ..faults.spec import FaultSpec, matches
 from ..sim.timeparse import format_duration
 from ..urpp.config import UrppConfig
 from ..urpp.topology import build_esdn
-from .errors import ScenarioError
-from .locate import nearest_line
+from .errors import Key, Problem
+from .horizon import fault_occurrence_problems, horizon_problems
 from .schema import Scenario
 from .urpp import UrppScenarioConfig
 
 __all__ = [
-    "MAX_INTERVALS",
     "Problem",
     "check",
     "check_faults",
     "fault_targets",
-    "interval_error",
-    "interval_problem",
     "urpp_targets",
 ]
-
-#: Most time-series intervals in a run (``until / results.interval``).
-MAX_INTERVALS = 10**6
-
-Key = tuple[str | int, ...]
-
-
-@dataclass(frozen=True)
-class Problem:
-    """A problem at ``key`` inside node (``section``, ``index``), or at ``key`` of the document."""
-
-    section: str | None
-    index: int | None
-    key: Key
-    message: str
 
 
 def _nodes(scn: Scenario) -> list[tuple[str, int, NodeConfig]]:
@@ -115,32 +95,8 @@ def _check_presence(scn: Scenario) -> Iterator[Problem]:
         )
 
 
-def interval_problem(until_s: float, interval_s: float) -> str | None:
-    """Why a time series of ``interval_s`` over ``until_s`` is too long, or ``None``."""
-    if until_s / interval_s <= MAX_INTERVALS:
-        return None
-    most = bound_text(MAX_INTERVALS)
-    return (
-        f"an interval of {format_duration(interval_s)} over until {format_duration(until_s)} makes more than "
-        f"{most} intervals (expected at most {most}: a longer interval or a shorter horizon)"
-    )
-
-
-def interval_error(scn: Scenario, until_s: float) -> ScenarioError | None:
-    """The error of running ``scn`` to ``until_s`` with its ``results.interval``, if the series is too long."""
-    interval = scn.results.interval
-    why = interval_problem(until_s, interval) if interval is not None else None
-    if why is None:
-        return None
-    key = ("results", "interval")
-    return ScenarioError(scn.path, nearest_line(scn.positions, key), "results.interval", why)
-
-
 def _check_horizon(scn: Scenario) -> Iterator[Problem]:
-    interval = scn.results.interval
-    why = interval_problem(scn.meta.until, interval) if interval is not None else None
-    if why is not None:
-        yield Problem(None, None, ("results", "interval"), why)
+    yield from horizon_problems(scn, scn.meta.until, faults=False)  # the faults': check_faults
 
 
 def _check_names(scn: Scenario) -> Iterator[Problem]:
@@ -514,12 +470,17 @@ def urpp_targets(cfg: UrppConfig) -> set[str]:
 
 
 def check_faults(
-    scn: Scenario, specs: tuple[FaultSpec, ...] | list[FaultSpec], key: Key = ("faults",)
+    scn: Scenario,
+    specs: tuple[FaultSpec, ...] | list[FaultSpec],
+    key: Key = ("faults",),
+    until_s: float | None = None,
 ) -> list[Problem]:
     """Problems of the fault schedule ``specs`` for the model of ``scn``: targets that match
-    nothing the kind can hit, repair crews that do not exist."""
+    nothing the kind can hit, repair crews that do not exist, recurring faults that would occur
+    more than :data:`MAX_OCCURRENCES` times over ``until_s`` (default: the scenario's ``until``), s."""
     problems: list[Problem] = []
     targets = fault_targets(scn)
+    problems.extend(fault_occurrence_problems(specs, scn.meta.until if until_s is None else until_s, key))
     for i, spec in enumerate(specs):
         kind = FAULT_KINDS[spec.kind]
         pool = targets[kind.target]

@@ -3,8 +3,24 @@
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
-__all__ = ["ScenarioError", "format_path"]
+__all__ = ["Key", "Problem", "ScenarioError", "format_path"]
+
+#: A key path inside a document or a table: ``("failures", 0, "ttf")``.
+Key = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What a check across tables found: a problem at ``key`` inside node (``section``,
+    ``index``), or at ``key`` of the document (``section`` None)."""
+
+    section: str | None
+    index: int | None
+    key: Key
+    message: str
+
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 

@@ -34,8 +34,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..config import show_value
-from .check import Problem
-from .errors import ScenarioError, format_path
+from .errors import Problem, ScenarioError, format_path
 from .expand import NODE_SECTIONS, Origin
 from .locate import Path, nearest_line
 from .schema import Scenario

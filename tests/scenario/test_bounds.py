@@ -199,3 +199,43 @@ def test_a_scenario_at_the_bounds_loads(tmp_path: Path) -> None:
     scn = factory.loads_scenario(text)
     m1 = scn.stations[0]
     assert (m1.servers, m1.buffer) == (MAX_UNITS, MAX_COUNT)  # type: ignore[attr-defined]
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize(
+    ("old", "new", "key", "what"),
+    [
+        # a source that would make more parts than a run can hold (it used to run out of memory)
+        ('mean = "60s"', "mean = 5e-324", "sources[0].interarrival", "arrivals"),
+        # a failure mode so frequent that simulated time would hardly advance
+        (
+            'failures = { ttf = { dist = "exponential", mean = "8h" }, ttr = { dist = "exponential", mean = "20m" } }',
+            "failures = { ttf = 1e-9, ttr = 1e-9 }",
+            "stations[0].failures.ttf",
+            "failures",
+        ),
+    ],
+)
+def test_what_would_happen_too_often_is_refused(two: Path, old: str, new: str, key: str, what: str, capsys) -> None:
+    text = TWO.replace(old, new, 1)
+    assert text != TWO, f"{old!r} is not in the shipped two-machine scenario any more"
+    two.write_text(text)
+    assert main(["run", str(two), "--until", "1h"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {two}:") and f": {key}: " in err, err
+    assert f" {what} (expected at most 1e9" in err
+
+
+def test_a_frequent_source_is_refused_only_for_a_horizon_that_makes_too_many(two: Path, capsys) -> None:
+    two.write_text(TWO.replace('mean = "60s"', 'mean = "1ms"', 1))
+    assert main(["validate", str(two)]) == 0  # 100 h of 1 ms arrivals: 3.6e8
+    capsys.readouterr()
+    assert main(["run", str(two), "--until", "20d"]) == 2  # 1.7e9 arrivals
+    assert "makes about 1.73e+09 arrivals" in capsys.readouterr().err
+
+
+def test_a_recurring_fault_too_frequent_for_the_horizon_is_refused(two: Path) -> None:
+    fault = {"kind": "station-breakdown", "target": "cells/m1", "at": 0, "every": 1e-9, "duration": 1e-9}
+    with pytest.raises(factory.ScenarioError, match=r"faults\[0\]\.every: .* occurrences \(expected at most 1e9"):
+        factory.run(two, until="1h", warmup=0, faults=[fault])
+    factory.run(two, until="1h", warmup=0, faults=[{**fault, "every": "10m", "duration": "1m"}])  # an ordinary one runs
