@@ -2,7 +2,8 @@
 
 A run holds its time series (``until / results.interval`` intervals, at most
 :data:`MAX_INTERVALS`) and makes its arrivals, failures and recurring faults one by one
-(``until`` over each one's mean cycle, at most :data:`MAX_OCCURRENCES`). Beyond these a
+(``until`` over each one's mean cycle, at most :data:`MAX_OCCURRENCES`; a source that
+waits for room in nodes that hold a finite number of parts goes at the line's pace). Beyond these a
 run could neither be held in memory nor finish, so the loader refuses them for the
 scenario's ``until`` and ``factory.run`` for the horizon it is given (``--until``).
 """
@@ -57,8 +58,12 @@ def horizon_problems(scn: Scenario, until_s: float, *, faults: bool = True) -> l
     why = interval_problem(until_s, interval) if interval is not None else None
     if why is not None:
         out.append(Problem(None, None, ("results", "interval"), why))
+    nodes = {cfg.name: cfg for _, _, cfg in scn.nodes()}
     for i, src in enumerate(scn.sources):
         if isinstance(src, SourceConfig) and src.interarrival is not None and src.limit is None:
+            targets = [nodes[t] for t in src.to.targets if t in nodes]
+            if src.on_full == "block" and all(math.isfinite(t.input_capacity()) for t in targets):
+                continue  # it waits for room: the line's pace, not the interarrival, sets its arrivals
             why = occurrence_problem("arrivals", until_s, src.interarrival.mean, src.batch)
             if why is not None:
                 out.append(Problem("sources", i, ("interarrival",), why))

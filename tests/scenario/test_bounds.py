@@ -205,8 +205,8 @@ def test_a_scenario_at_the_bounds_loads(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("old", "new", "key", "what"),
     [
-        # a source that would make more parts than a run can hold (it used to run out of memory)
-        ('mean = "60s"', "mean = 5e-324", "sources[0].interarrival", "arrivals"),
+        # a source that drops what finds no room: every arrival is an event (it used to stall time)
+        ('mean = "60s" }', 'mean = 5e-324 }\non_full = "drop"', "sources[0].interarrival", "arrivals"),
         # a failure mode so frequent that simulated time would hardly advance
         (
             'failures = { ttf = { dist = "exponential", mean = "8h" }, ttr = { dist = "exponential", mean = "20m" } }',
@@ -227,11 +227,19 @@ def test_what_would_happen_too_often_is_refused(two: Path, old: str, new: str, k
 
 
 def test_a_frequent_source_is_refused_only_for_a_horizon_that_makes_too_many(two: Path, capsys) -> None:
-    two.write_text(TWO.replace('mean = "60s"', 'mean = "1ms"', 1))
+    # into an unbounded queue: every arrival is a part that stays
+    two.write_text(TWO.replace('mean = "60s"', 'mean = "1ms"', 1).replace("buffer = 10 ", "# unbounded ", 1))
     assert main(["validate", str(two)]) == 0  # 100 h of 1 ms arrivals: 3.6e8
     capsys.readouterr()
     assert main(["run", str(two), "--until", "20d"]) == 2  # 1.7e9 arrivals
     assert "makes about 1.73e+09 arrivals" in capsys.readouterr().err
+
+
+def test_a_source_that_waits_for_room_goes_at_the_line_s_pace(two: Path) -> None:
+    # a saturated line: the source blocks on m1's finite buffer, so its 1 ns interarrival is harmless
+    two.write_text(TWO.replace('mean = "60s"', "mean = 1e-9", 1))
+    res = factory.run(two, until="5h", warmup=0, seed=1)
+    assert 0 < res.kpis["parts_in"] < 5 * 3600 / 50 * 1.5  # about one per 50 s service
 
 
 def test_a_recurring_fault_too_frequent_for_the_horizon_is_refused(two: Path) -> None:

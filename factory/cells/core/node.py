@@ -96,6 +96,10 @@ class NodeConfig(Config):
         """Whether robots pick from it (it has no ``to``)."""
         return False
 
+    def input_capacity(self) -> float:
+        """Parts it takes before it refuses more (``math.inf``: it never refuses), parts."""
+        return math.inf
+
     def needs_controller(self) -> bool:
         """Whether it does nothing unless a computer commands it."""
         return False
@@ -154,6 +158,9 @@ class EquipmentConfig(DowntimeConfig):
     def queue_capacity(self) -> float:
         """``buffer`` as a queue capacity (``math.inf`` when omitted)."""
         return math.inf if self.buffer is None else self.buffer
+
+    def input_capacity(self) -> float:
+        return self.queue_capacity + self.servers
 
 
 @dataclass

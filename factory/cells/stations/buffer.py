@@ -37,6 +37,9 @@ class BufferConfig(NodeConfig):
     def is_pick_store(self) -> bool:
         return self.to is None
 
+    def input_capacity(self) -> float:
+        return math.inf if self.capacity is None else self.capacity
+
 
 class MagazineConfig(NodeConfig):
     """A magazine buffer (`kind = "magazine"`): a fixed number of slots for oriented parts."""
@@ -51,6 +54,9 @@ class MagazineConfig(NodeConfig):
 
     def is_pick_store(self) -> bool:
         return self.to is None
+
+    def input_capacity(self) -> float:
+        return float(sum(self.slots.values()) if isinstance(self.slots, dict) else self.slots)
 
     def accepted_types(self) -> set[str] | None:
         return set(self.slots) if isinstance(self.slots, dict) else None

@@ -54,6 +54,9 @@ class ConveyorConfig(DowntimeConfig):
     accumulating: bool = Field(True, description="Whether parts queue up at a blocked end while the belt moves.")
     to: Route = Field(description="Node at the end of the conveyor (or a routing table).")
 
+    def input_capacity(self) -> float:
+        return float(math.floor(self.length_m / self.pitch_m))
+
     @model_validator(mode="after")
     def _fits(self) -> ConveyorConfig:
         if self.pitch_m > self.length_m:
