@@ -37,6 +37,25 @@ __all__ = [
 #: |sim - theory| must be below Z standard errors.
 Z = 4.0
 
+#: A placer: 2 s index, 3 A and 2 B placed at 1 s each from feeders of 100; boards at 0 s and 100 s.
+PLACER_TWO_BOARDS = """
+[[sources]]
+name = "boards"
+part = "board"
+schedule = [{ at = "0s" }, { at = "100s" }]
+to = "r1"
+[[stations]]
+name = "r1"
+kind = "placer"
+index = "2s"
+cycle = "1s"
+places = [{ part = "A", qty = 3 }, { part = "B", qty = 2 }]
+feeders = [{ part = "A", capacity = 100 }, { part = "B", capacity = 100 }]
+to = "out"
+[[sinks]]
+name = "out"
+"""
+
 #: A placer whose every operation's motion a 16-port URPP (3 versions, 5 ms deadline) computes when
 #: ``controller = "urpp"``; a ``str.format`` template: ``{controller}`` and more ``[urpp]`` keys ``{urpp}``.
 URPP_PLACER_LINE = """

@@ -16,7 +16,7 @@ from typing import Any
 
 import pandas as pd
 import pytest
-from support import URPP_PLACER_LINE, down_intervals
+from support import PLACER_TWO_BOARDS, URPP_PLACER_LINE, down_intervals
 
 import factory
 from factory.faults import FAULT_KINDS, kind_names
@@ -57,23 +57,7 @@ to = "out"
 name = "out"
 """,
     # a placer: 2 s index, 3 A and 2 B at 1 s each; boards at 0 s and 100 s
-    "placer": """
-[[sources]]
-name = "boards"
-part = "board"
-schedule = [{ at = "0s" }, { at = "100s" }]
-to = "r1"
-[[stations]]
-name = "r1"
-kind = "placer"
-index = "2s"
-cycle = "1s"
-places = [{ part = "A", qty = 3 }, { part = "B", qty = 2 }]
-feeders = [{ part = "A", capacity = 100 }, { part = "B", capacity = 100 }]
-to = "out"
-[[sinks]]
-name = "out"
-""",
+    "placer": PLACER_TWO_BOARDS,
     # a cell controller c1 in area a runs m1 and reports its status every 5 min to the area
     # controller a1 on the backbone: c1 -> a1 goes network/c1-a, network/a-backbone, network/backbone-a1
     "cim": """

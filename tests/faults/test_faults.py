@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from support import down_intervals
+from support import PLACER_TWO_BOARDS, down_intervals
 
 import factory
 from factory.faults import FAULT_KINDS, FaultKind, FaultSpec, matches, register_fault_kind
@@ -137,28 +137,15 @@ def test_a_trigger_starts_a_fault_when_an_event_is_logged(run_toml) -> None:
 
 
 def test_a_feeder_jam_starves_the_robot_until_it_is_cleared(run_toml) -> None:
-    body = """
-[[sources]]
-name = "boards"
-part = "board"
-schedule = [{ at = "0s" }, { at = "100s" }]
-to = "r1"
-[[stations]]
-name = "r1"
-kind = "placer"
-index = "2s"
-cycle = "1s"
-places = [{ part = "A", qty = 3 }, { part = "B", qty = 2 }]
-feeders = [{ part = "A", capacity = 100 }, { part = "B", capacity = 100 }]
-to = "out"
-[[sinks]]
-name = "out"
-[[faults]]
+    body = (
+        PLACER_TWO_BOARDS
+        + """[[faults]]
 kind = "feeder-jam"
 target = "cells/r1/feeders/B"
 at = "99s"
 duration = "50s"
 """
+    )
     res = run_toml(body, until="400s")
     out = sorted(res.parts.loc[res.parts["fate"] == "out", "left_s"])
     # board 1: 2 s + 5 x 1 s; board 2 places its 3 A by 105 s, waits for B until 149 s, then 2 s
