@@ -32,6 +32,7 @@ import factory.agents
 from factory.network.zenoh_bus import ZenohTransport, private_endpoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,10 +74,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--until", default="8h")
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--io-latency", default="1ms", help="the cells' fieldbus latency of the windowed runs")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     print("\n".join(machine_facts()))
     fieldbus = [f"computers.{c}.io_latency={args.io_latency}" for c in _cells()]
     modes = [("lock-step (io_latency = 0)", []), (f"windows (io_latency = {args.io_latency})", fieldbus)]
+    results: list[Result] = []
     for mode, overrides in modes:
         times: dict[str, list[float]] = {"local": [], "zenoh": [], "agents": []}
         digests: dict[str, str] = {}
@@ -104,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
         if kpis["agent_window_s"] > 0:
             print(f"  windows of {kpis['agent_window_s'] * 1e3:g} ms in which agents ran: {kpis['agent_windows']:,}")
         print(f"  digests equal: {digests['agents'][:16]}\n")
+        results.append(Result("agents", f"agents / local, {mode.split()[0]}", ag / local, "x"))
+    emit(results, args.json)
     return 0
 
 

@@ -34,6 +34,7 @@ from pathlib import Path
 import factory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts, run_bare
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
     parser.add_argument("--events", choices=("none", "summary", "full"), default="summary")
     parser.add_argument("--bare-hours", type=float, default=300.0, help="horizon of the bare SimPy line (h)")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     scn = factory.load_scenario(SCENARIO)
     print("\n".join(machine_facts()))
@@ -87,6 +89,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  pagers shipped/h {k['pagers_per_hour']:.1f}, digest {res.digest()[:16]}")
     print(f"bare SimPy 10-station line: {bare:,.0f} kernel events/s")
     print(f"ratio bare SimPy event rate / Bandit event rate: {bare / rate:.2f}")
+    emit(
+        [
+            Result("bandit_shift", "8 h shift, best", best, "s", 5.0),
+            Result("bandit_shift", "bare SimPy / Bandit event rate", bare / rate, "x"),
+        ],
+        args.json,
+    )
     return 0
 
 

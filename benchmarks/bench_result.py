@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["PREFIX", "Result", "add_json_arg", "emit", "line", "parse"]
+__all__ = ["PREFIX", "Result", "add_json_arg", "dumps", "emit", "line", "parse"]
 
 #: Start of the line that carries a script's results.
 PREFIX = "RESULT "
@@ -64,9 +64,10 @@ class Result:
         return f"{'<=' if self.better == 'lower' else '>='} {self.target:g}"
 
 
-def _to_json(results: list[Result]) -> str:
+def dumps(results: list[Result], indent: int | None = None) -> str:
+    """``results`` as a JSON list of objects (a missing value is ``null``)."""
     rows = [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in asdict(r).items()} for r in results]
-    return json.dumps(rows)
+    return json.dumps(rows, indent=indent)
 
 
 def _from_row(row: dict[str, Any]) -> Result:
@@ -84,7 +85,7 @@ def _from_row(row: dict[str, Any]) -> Result:
 
 def line(results: list[Result]) -> str:
     """The ``RESULT [...]`` line of ``results``."""
-    return PREFIX + _to_json(results)
+    return PREFIX + dumps(results)
 
 
 def parse(text: str) -> list[Result]:
@@ -106,5 +107,5 @@ def add_json_arg(parser: argparse.ArgumentParser) -> None:
 def emit(results: list[Result], path: Path | None = None) -> None:
     """Print the ``RESULT`` line (last line of the output) and write ``path`` if given."""
     if path is not None:
-        path.write_text(_to_json(results) + "\n", encoding="utf-8")
+        path.write_text(dumps(results) + "\n", encoding="utf-8")
     print(line(results), flush=True)

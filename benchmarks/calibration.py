@@ -25,6 +25,7 @@ import numpy as np
 from factory.robots import calibration, kinematics
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 
@@ -32,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument("--reps", type=int, default=3)
     parser.add_argument("--targets", type=int, default=200)
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     print("\n".join(machine_facts()))
     rng = np.random.default_rng(7)
@@ -63,6 +65,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\ncalibration of a 6-axis robot (measure + identify): best {min(times):.3f} s of {args.reps}")
     print(f"compensation: {comp_s * 1e3:.2f} ms per target ({done} targets, {np.mean(iters):.1f} iterations)")
     print(f"RMS position error: {rms_b:.3f} mm nominal -> {rms_a:.4f} mm compensated ({rms_b / rms_a:.0f}:1)")
+    emit(
+        [
+            Result("calibration", "calibration, best", min(times), "s"),
+            Result("calibration", "compensation per target", comp_s * 1e3, "ms"),
+            Result("calibration", "RMS error nominal / compensated", rms_b / rms_a, "x", better="higher"),
+        ],
+        args.json,
+    )
     return 0
 
 

@@ -30,6 +30,7 @@ import pandas as pd
 import factory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--replications", type=int, default=10, help="replications (default 10)")
     parser.add_argument("--until", default="8h", help="horizon of each replication (default 8h)")
     parser.add_argument("--workers", type=int, default=2, help="workers of the pool (default 2)")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     print("\n".join(machine_facts()))
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,6 +72,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"1 worker (serial):  {serial_s:7.2f} s  {60 * n / serial_s:6.2f} replications/min")
     print(f"{args.workers} workers (spawn): {pool_s:7.2f} s  {60 * n / pool_s:6.2f} replications/min")
     print(f"speed-up {serial_s / pool_s:.2f}x (target >= 1.8x on 2 cores); rows equal: yes")
+    emit(
+        [
+            Result(
+                "campaign_workers",
+                f"speed-up {args.workers} workers / 1, {n} replications",
+                serial_s / pool_s,
+                "x",
+                1.8,
+                better="higher",
+            )
+        ],
+        args.json,
+    )
     return 0
 
 

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 from factory.robots import gripping
@@ -26,12 +27,14 @@ from factory.robots import gripping
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20, help="episodes per mode (default 20)")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     for line in machine_facts():
         print(line)
     print(f"pymunk   {gripping.pymunk.version}")
     print()
     print(f"{'mode':8} {'episodes/s':>11} {'sim s / wall s':>15} {'outcome':>8} {'slip mm':>9} {'final N':>8}")
+    results: list[Result] = []
     for mode in ("passive", "slip", "shear"):
         gripping.grip_trial(mode=mode)  # warm-up
         t0 = time.perf_counter()
@@ -43,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{mode:8} {rate:11.1f} {rate * out.duration_s:15.1f} {out.outcome:>8} {out.slip_mm:9.5f}"
             f" {out.final_force_n:8.3f}"
         )
+        results.append(Result("grasp_episodes", f"{mode} episodes per wall second", rate, "1/s", better="higher"))
+    emit(results, args.json)
     return 0
 
 

@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 import simpy
+from bench_result import Result, add_json_arg, emit
 
 import factory
 
@@ -248,6 +249,7 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="(re)write benchmarks/line10.toml for --hours and exit",
     )
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     if args.reps < 1 or not args.hours > 0:
         parser.error("--reps must be >= 1 and --hours > 0")
@@ -333,6 +335,14 @@ def main(argv: list[str] | None = None) -> int:
         f" difference {diff:.2%} -> {sanity}"
     )
     print(f"factory source blocked {fac[0].source_blocked:.1%} of the time (about 1 %: the line is not saturated)")
+    bench = "line_vs_simpy"
+    emit(
+        [
+            Result(bench, "factory / bare SimPy, total", ratio_total, "x", TARGET_RATIO),
+            Result(bench, "factory / bare SimPy, CPU", ratio_cpu, "x"),
+        ],
+        args.json,
+    )
     return 0
 
 

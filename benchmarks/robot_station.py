@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 import factory
@@ -77,10 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--until", type=float, default=1e6, help="simulated seconds per run (default 1e6)")
     parser.add_argument("--repeat", type=int, default=5, help="runs per variant, best taken (default 5)")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     for line in machine_facts():
         print(line)
     print()
+    results: list[Result] = []
     with tempfile.TemporaryDirectory() as cache:
         model = f'robot_model = {{ fidelity = "surrogate", cache_dir = "{Path(cache).as_posix()}" }}'
         print(f"best of {args.repeat}, wall (CPU) seconds")
@@ -98,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{kind:8} {ops:11d} {wp:7.3f} ({cp:5.3f}) {ws:7.3f} ({cs:5.3f}) {ws / wp:6.3f} ({cs / cp:5.3f})"
                 f"   (first run {build:.1f} s)"
             )
+            results.append(Result("robot_station", f"{kind}: surrogate / plain, wall", ws / wp, "x", 1.10))
+    emit(results, args.json)
     return 0
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import factory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,6 +49,7 @@ def urpp_bandit() -> factory.Scenario:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument("--until", default="8h")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     print("\n".join(machine_facts()))
     plain = factory.load_scenario(ROOT / "scenarios" / "bandit.toml")
@@ -65,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         f"latency p50 {k['urpp_latency_p50_s'] * 1e3:.3f} ms, p99 {k['urpp_latency_p99_s'] * 1e3:.3f} ms"
     )
     print(f"  pagers/h {a.kpis['pagers_per_hour']:.1f} without, {k['pagers_per_hour']:.1f} with the URPP")
+    emit([Result("urpp_bandit", f"URPP / own controllers, Bandit {args.until}", tb / ta, "x")], args.json)
     return 0
 
 

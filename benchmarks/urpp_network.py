@@ -29,6 +29,7 @@ from pathlib import Path
 from factory.urpp import SwitchingConfig, run_uniform_traffic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 
@@ -39,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slots", type=float, default=1500.0, help="horizon in message times L/B (default 1500)")
     parser.add_argument("--switching", choices=("vct", "saf"), default="vct")
     parser.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     cfg = SwitchingConfig(switching=args.switching)
     print("\n".join(machine_facts()))
@@ -77,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         f"accepted {accepted:.3f} per node per L/B, mean latency {st.latency_mean_s * 1e6:.2f} us, "
         f"cut through {st.cut_through_fraction:.1%}"
     )
+    emit([Result("urpp_network", "message-hops per wall second", max(rates), "1/s", better="higher")], args.json)
     return 0
 
 

@@ -24,6 +24,7 @@ from typing import Any
 import factory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_result import Result, add_json_arg, emit
 from line_vs_simpy import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,6 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument("--reps", type=int, default=3)
     parser.add_argument("--until", default="8h")
+    add_json_arg(parser)
     args = parser.parse_args(argv)
     print("\n".join(machine_facts()))
     scn = factory.load_scenario(ROOT / "scenarios" / "bandit.toml")
@@ -57,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nBandit {args.until}: local {local:.2f} s, zenoh {zen:.2f} s, ratio zenoh/local {zen / local:.2f}")
     print(f"  messages {res.kpis['messages_sent']:,} in the window; waits for zenoh per run {min(waits):,}")
     print(f"  digests equal: {digests['zenoh'][:16]}")
+    emit([Result("zenoh_bus", f"zenoh / local, Bandit {args.until}", zen / local, "x", 1.2)], args.json)
     return 0
 
 
