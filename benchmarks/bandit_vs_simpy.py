@@ -12,7 +12,8 @@ The Bandit run is ``factory.run("scenarios/bandit.toml", seed=1, until="8h",
 events="summary")`` with the local bus (what ``factory run`` does). The two take
 turns (the order swaps every repetition, each after a ``gc.collect()``).
 Printed: both times (best and median), the ratio Bandit / reference of the best
-times (target <= 0.75, never asserted), and the parts out of the reference line
+times (target <= 0.75, never asserted), the same ratio of CPU times
+(``time.process_time``, the least disturbed by other load), and the parts out of the reference line
 against the arrivals expected (600 h * 3600 / 50 = 43,200).
 
 Run from the repository root::
@@ -123,16 +124,19 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"Bandit:    {BANDIT.relative_to(ROOT)}, seed 1, until {args.until}, events summary, local bus\n")
     times: dict[str, list[float]] = {"bandit": [], "reference": []}
+    cpus: dict[str, list[float]] = {"bandit": [], "reference": []}
     parts = 0
     res: Any = None
     for rep in range(args.reps):
         order = ("bandit", "reference") if rep % 2 == 0 else ("reference", "bandit")
         for which in order:
             gc.collect()
+            c0 = time.process_time()
             if which == "bandit":
                 wall, res = bandit_shift(args.until)
             else:
                 wall, parts = reference_line(args.hours, seed=1)
+            cpus[which].append(time.process_time() - c0)
             times[which].append(wall)
         print(
             f"rep {rep + 1}/{args.reps}: bandit {times['bandit'][-1]:6.2f} s,"
@@ -141,12 +145,19 @@ def main(argv: list[str] | None = None) -> int:
         )
     bandit, ref = min(times["bandit"]), min(times["reference"])
     ratio = bandit / ref
+    ratio_cpu = min(cpus["bandit"]) / min(cpus["reference"])
     print()
-    print(f"{'':22} {'best s':>8} {'median s':>9}")
+    print(f"{'':22} {'best s':>8} {'median s':>9} {'best CPU s':>11}")
     for name, label in (("bandit", f"Bandit {args.until} shift"), ("reference", f"reference {args.hours:g} h")):
-        print(f"{label:22} {min(times[name]):8.2f} {statistics.median(times[name]):9.2f}")
+        print(f"{label:22} {min(times[name]):8.2f} {statistics.median(times[name]):9.2f} {min(cpus[name]):11.2f}")
     verdict = "meets" if ratio <= TARGET_RATIO else "misses"
-    print(f"\nratio Bandit / reference (best): {ratio:.2f} ({verdict} target <= {TARGET_RATIO:g})")
+    print(f"\nratio Bandit / reference (best wall times): {ratio:.2f} ({verdict} target <= {TARGET_RATIO:g})")
+    print(
+        f"ratio Bandit / reference (best CPU times):  {ratio_cpu:.2f} (time.process_time: the least disturbed by load)"
+    )
+    stolen = max(w / c for k in times for w, c in zip(times[k], cpus[k], strict=True) if c > 0)
+    if stolen > 1.05:
+        print(f"note: a run took {stolen - 1:.0%} more wall than CPU time: the machine was busy, compare the CPU ratio")
     expected = expected_parts(args.hours)
     gap = (parts - expected) / expected
     print(
@@ -158,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     emit(
         [
             Result("bandit_vs_simpy", f"Bandit {args.until} / reference {args.hours:g} h", ratio, "x", TARGET_RATIO),
+            Result("bandit_vs_simpy", f"Bandit {args.until} / reference, CPU time", ratio_cpu, "x", TARGET_RATIO),
             Result("bandit_vs_simpy", "Bandit shift, best", bandit, "s"),
             Result("bandit_vs_simpy", "reference line, best", ref, "s"),
         ],

@@ -174,7 +174,9 @@ def main(argv: list[str] | None = None) -> int:
             cmd = [*factory_command(), "report", str(longest)]
             reports.append(measure(f"report {longest.name}", [*cmd, "--quiet"], args.max_rss_mib))
             html = Path(tmp) / "report.html"
-            reports.append(measure(f"report --html {longest.name}", [*cmd, "--quiet", "--html", str(html)], 1e9))
+            reports.append(
+                measure(f"report --html {longest.name}", [*cmd, "--quiet", "--html", str(html)], args.max_rss_mib)
+            )
             for peak in reports:
                 print(f"{peak.label:28} peak {peak.text()}  ({peak.wall_s:7.1f} s)", flush=True)
     print()
