@@ -97,3 +97,9 @@ def test_every_benchmark_run_all_knows_prints_a_result_line() -> None:
         text = (BENCH / f"{name}.py").read_text(encoding="utf-8")
         assert "add_json_arg(parser)" in text and "emit(" in text, name
     assert set(startup.TARGETS_S) <= set(startup.commands())
+
+
+def test_bench_result_doctest() -> None:
+    import doctest
+
+    assert doctest.testmod(bench_result).failed == 0
