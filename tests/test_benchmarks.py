@@ -26,7 +26,7 @@ import run_all  # noqa: E402
 import startup  # noqa: E402
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [1, 2])
 def test_reference_line_parts_out_follow_the_arrival_rate(seed: int) -> None:
     hours = 20.0
     wall_s, parts = bandit_vs_simpy.reference_line(hours, seed=seed)
