@@ -83,17 +83,18 @@ class Peak:
     wall_s: float
     over: bool  # killed above --max-rss-mib
     rc: int  # the child's exit code (a failed child's peak is NaN)
+    limit_mib: float = float("inf")  # the guard it ran under
 
     def text(self) -> str:
         """The peak as text: ``123.4 MiB``, ``over`` or ``failed``."""
         if self.over:
-            return "over"
+            return f"over {self.limit_mib:g} MiB"
         return f"failed (exit code {self.rc})" if self.rc != 0 else f"{self.mib:7.1f} MiB"
 
     def note(self) -> str:
         """Why there is no peak, or ``""``."""
         if self.over:
-            return "killed above the guard"
+            return f"killed above the guard, {self.limit_mib:g} MiB"
         return f"failed (exit code {self.rc})" if self.rc != 0 else ""
 
 
@@ -127,7 +128,7 @@ def measure(label: str, argv: list[str], max_rss_mib: float) -> Peak:
     mib = float("nan") if over or failed else facts["maxrss_kib"] / 1024
     if failed:
         print(f"  {label}: exit code {facts['rc']}: {facts['stderr'].strip()[-500:]}", file=sys.stderr)
-    return Peak(label, mib, float(facts["wall_s"]), over, int(facts["rc"]))
+    return Peak(label, mib, float(facts["wall_s"]), over, int(facts["rc"]), max_rss_mib)
 
 
 def run_peak(scenario: Path, until: str, folder: Path, max_rss_mib: float) -> Peak:
@@ -188,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
         h0, h1 = first.label.split()[-1], last.label.split()[-1]
         r = ratio(last, first)
         note = last.note() or first.note()
+        if last.over and not first.note():
+            note += f": ratio > {last.limit_mib / first.mib:.2f}"
         extra = f", and peak({h1}) < {TARGET_MIB:g} MiB" if key == "bandit" else ""
         print(f"{key}: peak({h1}) / peak({h0}) = {r:.2f} (target <= {TARGET_GROWTH:g}{extra}) {note}")
         results.append(Result("memory_horizon", f"{key} peak {h1} / {h0}", r, "x", TARGET_GROWTH, note=note))

@@ -53,7 +53,7 @@ def test_memory_probe_sees_a_childs_peak_and_kills_it_above_the_guard() -> None:
     assert peak.rc == 0 and not peak.over
     assert 80 <= peak.mib < 400
     killed = memory_horizon.measure("hold 80 MiB", hold, max_rss_mib=40)
-    assert killed.over and math.isnan(killed.mib) and killed.text() == "over"
+    assert killed.over and math.isnan(killed.mib) and killed.text() == "over 40 MiB"
     failed = memory_horizon.measure("fail", [sys.executable, "-c", "raise SystemExit(3)"], max_rss_mib=4000)
     assert failed.rc == 3 and math.isnan(failed.mib) and "exit code 3" in failed.note()
 
