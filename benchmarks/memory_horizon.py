@@ -195,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{key}: peak({h1}) / peak({h0}) = {r:.2f} (target <= {TARGET_GROWTH:g}{extra}) {note}")
         results.append(Result("memory_horizon", f"{key} peak {h1} / {h0}", r, "x", TARGET_GROWTH, note=note))
         if key == "bandit":
-            results.append(Result("memory_horizon", f"bandit peak {h1}", last.mib, "MiB", TARGET_MIB, note=note))
+            results.append(Result("memory_horizon", f"bandit peak {h1}", last.mib, "MiB", TARGET_MIB, note=last.note()))
     for peak in reports:
         name = peak.label.rsplit(" ", 1)[0]
         print(f"{name} on {peak.label.rsplit(' ', 1)[1]}: {peak.text().strip()} (target < {TARGET_MIB:g} MiB)")
