@@ -5,29 +5,36 @@ endpoints, messages) and ``sim``. Computer kinds register in
 :data:`COMPUTER_KINDS`.
 """
 
-from .area import AreaController, AreaControllerConfig
-from .cell import CellController, CellControllerConfig
-from .computers import COMPUTER_KINDS, CimContext, Computer, ComputerConfig, CrashConfig, register_computer_kind
-from .host import HostComputer, HostConfig, VisionComputer, VisionComputerConfig, part_ref
-from .machine_files import MachineFiles, MissingProgram, ProgramConfig
-from .mes import MES_TABLES, MesComputer, MesConfig
-from .plant import (
-    ListenerComputer,
-    ListenerConfig,
-    MaterialComputer,
-    MaterialConfig,
-    OrderEntryComputer,
-    OrderEntryConfig,
-    OrderRecord,
-    ProgramServer,
-    ProgramServerConfig,
-    QualityComputer,
-    QualityConfig,
-    ShopFloorComputer,
-    ShopFloorConfig,
-)
-from .product import BomLine, OptionSpec, PlanStep, Product
-from .stations import InspectComputer, InspectConfig, PretestComputer, PretestComputerConfig
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .area import AreaController, AreaControllerConfig
+    from .cell import CellController, CellControllerConfig
+    from .computers import COMPUTER_KINDS, CimContext, Computer, ComputerConfig, CrashConfig, register_computer_kind
+    from .host import HostComputer, HostConfig, VisionComputer, VisionComputerConfig, part_ref
+    from .machine_files import MachineFiles, MissingProgram, ProgramConfig
+    from .mes import MES_TABLES, MesComputer, MesConfig
+    from .plant import (
+        ListenerComputer,
+        ListenerConfig,
+        MaterialComputer,
+        MaterialConfig,
+        OrderEntryComputer,
+        OrderEntryConfig,
+        OrderRecord,
+        ProgramServer,
+        ProgramServerConfig,
+        QualityComputer,
+        QualityConfig,
+        ShopFloorComputer,
+        ShopFloorConfig,
+    )
+    from .product import BomLine, OptionSpec, PlanStep, Product
+    from .stations import InspectComputer, InspectConfig, PretestComputer, PretestComputerConfig
 
 __all__ = [
     "COMPUTER_KINDS",
@@ -73,3 +80,67 @@ __all__ = [
     "part_ref",
     "register_computer_kind",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "AreaController": (".area", "AreaController"),
+    "AreaControllerConfig": (".area", "AreaControllerConfig"),
+    "CellController": (".cell", "CellController"),
+    "CellControllerConfig": (".cell", "CellControllerConfig"),
+    "COMPUTER_KINDS": (".computers", "COMPUTER_KINDS"),
+    "CimContext": (".computers", "CimContext"),
+    "Computer": (".computers", "Computer"),
+    "ComputerConfig": (".computers", "ComputerConfig"),
+    "CrashConfig": (".computers", "CrashConfig"),
+    "register_computer_kind": (".computers", "register_computer_kind"),
+    "HostComputer": (".host", "HostComputer"),
+    "HostConfig": (".host", "HostConfig"),
+    "VisionComputer": (".host", "VisionComputer"),
+    "VisionComputerConfig": (".host", "VisionComputerConfig"),
+    "part_ref": (".host", "part_ref"),
+    "MachineFiles": (".machine_files", "MachineFiles"),
+    "MissingProgram": (".machine_files", "MissingProgram"),
+    "ProgramConfig": (".machine_files", "ProgramConfig"),
+    "MES_TABLES": (".mes", "MES_TABLES"),
+    "MesComputer": (".mes", "MesComputer"),
+    "MesConfig": (".mes", "MesConfig"),
+    "ListenerComputer": (".plant", "ListenerComputer"),
+    "ListenerConfig": (".plant", "ListenerConfig"),
+    "MaterialComputer": (".plant", "MaterialComputer"),
+    "MaterialConfig": (".plant", "MaterialConfig"),
+    "OrderEntryComputer": (".plant", "OrderEntryComputer"),
+    "OrderEntryConfig": (".plant", "OrderEntryConfig"),
+    "OrderRecord": (".plant", "OrderRecord"),
+    "ProgramServer": (".plant", "ProgramServer"),
+    "ProgramServerConfig": (".plant", "ProgramServerConfig"),
+    "QualityComputer": (".plant", "QualityComputer"),
+    "QualityConfig": (".plant", "QualityConfig"),
+    "ShopFloorComputer": (".plant", "ShopFloorComputer"),
+    "ShopFloorConfig": (".plant", "ShopFloorConfig"),
+    "BomLine": (".product", "BomLine"),
+    "OptionSpec": (".product", "OptionSpec"),
+    "PlanStep": (".product", "PlanStep"),
+    "Product": (".product", "Product"),
+    "InspectComputer": (".stations", "InspectComputer"),
+    "InspectConfig": (".stations", "InspectConfig"),
+    "PretestComputer": (".stations", "PretestComputer"),
+    "PretestComputerConfig": (".stations", "PretestComputerConfig"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -28,21 +28,21 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
-
-from ..campaign.runner import run_campaign
-from ..campaign.store import ResultStore
-from ..reports.statistics import paired_comparison, summarize
-from ..scenario.errors import ScenarioError
 from .arguments import Parser
 from .progress import ProgressBar, add_progress_argument
 from .run import add_bus_argument
 
-__all__ = ["SUMMARY_METRICS", "add_arguments", "add_parser", "main", "summary_table"]
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["HELP", "SUMMARY_METRICS", "add_arguments", "add_parser", "main", "summary_table"]
 
 log = logging.getLogger(__name__)
+
+#: The help line of ``campaign`` (``factory --help`` lists it without building the options).
+HELP = "run replications of design points (local pool or Dask)"
 
 #: KPIs summarised per design point (those present in the results).
 SUMMARY_METRICS = ("throughput_per_hour", "parts_out", "down_minutes", "mission", "roi_percent", "payback_years")
@@ -63,13 +63,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """Register ``campaign`` on the sub-commands of the ``factory`` parser."""
-    p = subparsers.add_parser("campaign", help="run replications of design points (local pool or Dask)")
+    p = subparsers.add_parser("campaign", help=HELP)
     add_arguments(p)
     p.set_defaults(handler=main)
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``factory campaign`` with parsed ``args``; returns the exit code."""
+    from ..campaign.runner import run_campaign
+    from ..campaign.store import ResultStore
+    from ..scenario.errors import ScenarioError
+
     bar = ProgressBar.for_campaign(args.progress)
     try:
         try:
@@ -109,6 +113,10 @@ def summary_table(df: pd.DataFrame, baseline: str, confidence: float = 0.95) -> 
     """Per design point, mean ± half width of :data:`SUMMARY_METRICS` over the ok
     replications (tidy: point_index, point, metric, mean, half_width, low, high, n, std),
     and the paired differences ``point - baseline`` (same metrics)."""
+    import pandas as pd
+
+    from ..reports.statistics import paired_comparison, summarize
+
     metrics = [m for m in SUMMARY_METRICS if m in df.columns]
     ok = df[df["status"] == "ok"].copy()
     if "mission" in ok:

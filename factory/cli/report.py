@@ -7,8 +7,6 @@ import argparse
 import sys
 from typing import Any
 
-from ..reports.report import format_tables, load_report, report_tables, write_csv, write_html
-
 __all__ = ["add_parser", "main"]
 
 
@@ -24,6 +22,8 @@ def add_parser(subparsers: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Print (and write) the report of ``args.results_dir``."""
+    from ..reports.report import format_tables, load_report, report_tables, write_csv, write_html
+
     report = load_report(args.results_dir)
     tables = report_tables(report)
     if not args.quiet:

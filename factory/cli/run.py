@@ -13,23 +13,26 @@ import argparse
 import json
 import os
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..api import run
-from ..faults.live import JournalError, LiveFaultOptions
-from ..network.transport import TRANSPORTS, Transport, TransportError
-from ..scenario.loader import load
 from ..sim.timeparse import format_duration
 from .arguments import UsageError, duration_arg
 from .progress import ProgressBar, add_progress_argument
-from .tables import run_table
 
-__all__ = ["add_parser", "main", "transport_from_args"]
+if TYPE_CHECKING:
+    from ..network.transport import Transport, TransportError
+
+#: The help line of ``run`` (``factory --help`` lists it without building the options).
+HELP = "run a scenario and report its results"
+
+__all__ = ["HELP", "add_parser", "main", "transport_from_args"]
 
 
 def add_parser(subparsers: Any) -> None:
     """Add ``run`` to the sub-commands of ``factory``, with every registered transport's options."""
-    r = subparsers.add_parser("run", help="run a scenario and report its results")
+    from ..network.transport import transports
+
+    r = subparsers.add_parser("run", help=HELP)
     r.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
     r.add_argument("--seed", type=int, default=None, help="root seed (default: the scenario's)")
     r.add_argument("--until", default=None, metavar="T", help="horizon: 90s, 5m, 2h, 1d or seconds")
@@ -51,7 +54,7 @@ def add_parser(subparsers: Any) -> None:
         help="events kept in the results",
     )
     add_bus_argument(r)
-    for cls in TRANSPORTS.values():
+    for cls in transports().values():
         cls.add_arguments(r)
     r.add_argument("--replay", metavar="JOURNAL", default=None, help="apply the faults of an injections.jsonl")
     r.add_argument(
@@ -63,10 +66,12 @@ def add_parser(subparsers: Any) -> None:
 
 def add_bus_argument(parser: argparse.ArgumentParser) -> None:
     """``--bus NAME``: one of the registered transports (default ``local``)."""
-    kinds = ", ".join(f"{name} ({cls.description})" for name, cls in TRANSPORTS.items())
+    from ..network.transport import transports
+
+    kinds = ", ".join(f"{name} ({cls.description})" for name, cls in transports().items())
     parser.add_argument(
         "--bus",
-        choices=tuple(TRANSPORTS),
+        choices=tuple(transports()),
         default="local",
         help=f"message bus of the controllers: {kinds}",
     )
@@ -75,9 +80,11 @@ def add_bus_argument(parser: argparse.ArgumentParser) -> None:
 def transport_from_args(args: argparse.Namespace) -> Transport:
     """The transport ``--bus`` names, with its options; the options of every other transport
     refused. Raises :class:`UsageError` (one line naming the flag)."""
-    chosen = TRANSPORTS[args.bus]
+    from ..network.transport import TransportError, transports
+
+    chosen = transports()[args.bus]
     try:
-        for cls in TRANSPORTS.values():
+        for cls in transports().values():
             if cls is not chosen:
                 cls.refuse_args(args)
         return chosen.from_args(args)
@@ -93,6 +100,12 @@ def _message(cls: type[Transport], exc: TransportError) -> str:
 
 def main(args: argparse.Namespace) -> int:
     """Run the scenario; print its tables (or ``--json``) and save ``--out``."""
+    from ..api import run
+    from ..faults.live import JournalError, LiveFaultOptions
+    from ..network.transport import TransportError
+    from ..scenario.loader import load
+    from .tables import run_table
+
     until = duration_arg("--until", args.until)
     warmup = duration_arg("--warmup", args.warmup)
     if until is not None and until <= 0:

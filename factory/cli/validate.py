@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..scenario.loader import load
 from ..sim.timeparse import format_duration
 
 __all__ = ["add_parser", "main"]
@@ -21,6 +20,8 @@ def add_parser(subparsers: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Load the scenario (errors are raised: one line, exit 2) and print what it holds."""
+    from ..scenario.loader import load
+
     scn = load(args.scenario, args.overrides)
     kinds: dict[str, int] = {}
     for _, _, cfg in scn.nodes():

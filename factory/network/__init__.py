@@ -5,42 +5,49 @@ URPP use it; devices never do (a cell controller commands its own devices
 directly).
 """
 
-from .bus import HEADER_BYTES, Bus, Delivery, Handler, Header, LocalBus, MessageRecord
-from .endpoint import Endpoint
-from .messages import (
-    MESSAGE_TYPES,
-    Ack,
-    Alarm,
-    ConsumptionReport,
-    CustomerOrder,
-    Dispatch,
-    InventoryUpdate,
-    MaterialRequest,
-    Message,
-    MessageError,
-    OperationComplete,
-    OperationStart,
-    ProductionPerformance,
-    ProgramDownload,
-    ProgramRequest,
-    QualityResult,
-    StatusReport,
-    WorkOrderRelease,
-    decode,
-    register_message,
-)
-from .topology import AreaConfig, Link, LinkConfig, NetworkConfig, OutageConfig, PlantNetwork, Transfer
-from .transport import (
-    TRANSPORTS,
-    AgentRequest,
-    LocalTransport,
-    Transport,
-    TransportError,
-    TransportOptions,
-    register_transport,
-    transport_of,
-)
-from .zenoh_bus import ZenohOptions, ZenohTransport
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .bus import HEADER_BYTES, Bus, Delivery, Handler, Header, LocalBus, MessageRecord
+    from .endpoint import Endpoint
+    from .messages import (
+        MESSAGE_TYPES,
+        Ack,
+        Alarm,
+        ConsumptionReport,
+        CustomerOrder,
+        Dispatch,
+        InventoryUpdate,
+        MaterialRequest,
+        Message,
+        MessageError,
+        OperationComplete,
+        OperationStart,
+        ProductionPerformance,
+        ProgramDownload,
+        ProgramRequest,
+        QualityResult,
+        StatusReport,
+        WorkOrderRelease,
+        decode,
+        register_message,
+    )
+    from .topology import AreaConfig, Link, LinkConfig, NetworkConfig, OutageConfig, PlantNetwork, Transfer
+    from .transport import (
+        TRANSPORTS,
+        AgentRequest,
+        LocalTransport,
+        Transport,
+        TransportError,
+        TransportOptions,
+        register_transport,
+        transport_of,
+    )
+    from .zenoh_bus import ZenohOptions, ZenohTransport
 
 __all__ = [
     "HEADER_BYTES",
@@ -89,3 +96,70 @@ __all__ = [
     "register_transport",
     "transport_of",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "HEADER_BYTES": (".bus", "HEADER_BYTES"),
+    "Bus": (".bus", "Bus"),
+    "Delivery": (".bus", "Delivery"),
+    "Handler": (".bus", "Handler"),
+    "Header": (".bus", "Header"),
+    "LocalBus": (".bus", "LocalBus"),
+    "MessageRecord": (".bus", "MessageRecord"),
+    "Endpoint": (".endpoint", "Endpoint"),
+    "MESSAGE_TYPES": (".messages", "MESSAGE_TYPES"),
+    "Ack": (".messages", "Ack"),
+    "Alarm": (".messages", "Alarm"),
+    "ConsumptionReport": (".messages", "ConsumptionReport"),
+    "CustomerOrder": (".messages", "CustomerOrder"),
+    "Dispatch": (".messages", "Dispatch"),
+    "InventoryUpdate": (".messages", "InventoryUpdate"),
+    "MaterialRequest": (".messages", "MaterialRequest"),
+    "Message": (".messages", "Message"),
+    "MessageError": (".messages", "MessageError"),
+    "OperationComplete": (".messages", "OperationComplete"),
+    "OperationStart": (".messages", "OperationStart"),
+    "ProductionPerformance": (".messages", "ProductionPerformance"),
+    "ProgramDownload": (".messages", "ProgramDownload"),
+    "ProgramRequest": (".messages", "ProgramRequest"),
+    "QualityResult": (".messages", "QualityResult"),
+    "StatusReport": (".messages", "StatusReport"),
+    "WorkOrderRelease": (".messages", "WorkOrderRelease"),
+    "decode": (".messages", "decode"),
+    "register_message": (".messages", "register_message"),
+    "AreaConfig": (".topology", "AreaConfig"),
+    "Link": (".topology", "Link"),
+    "LinkConfig": (".topology", "LinkConfig"),
+    "NetworkConfig": (".topology", "NetworkConfig"),
+    "OutageConfig": (".topology", "OutageConfig"),
+    "PlantNetwork": (".topology", "PlantNetwork"),
+    "Transfer": (".topology", "Transfer"),
+    "TRANSPORTS": (".transport", "TRANSPORTS"),
+    "AgentRequest": (".transport", "AgentRequest"),
+    "LocalTransport": (".transport", "LocalTransport"),
+    "Transport": (".transport", "Transport"),
+    "TransportError": (".transport", "TransportError"),
+    "TransportOptions": (".transport", "TransportOptions"),
+    "register_transport": (".transport", "register_transport"),
+    "transport_of": (".transport", "transport_of"),
+    "ZenohOptions": (".zenoh_bus", "ZenohOptions"),
+    "ZenohTransport": (".zenoh_bus", "ZenohTransport"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

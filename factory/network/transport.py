@@ -63,6 +63,7 @@ __all__ = [
     "TransportOptions",
     "register_transport",
     "transport_of",
+    "transports",
 ]
 
 
@@ -216,7 +217,8 @@ class Transport:
         another one is chosen (default: it has none)."""
 
 
-#: Registered transports by name.
+#: Registered transports by name (the built-in ``zenoh`` is registered when its module is
+#: imported: :func:`transports` makes sure it is).
 TRANSPORTS: dict[str, type[Transport]] = {}
 
 T = TypeVar("T", bound=type[Transport])
@@ -232,6 +234,14 @@ def register_transport(cls: T) -> T:
     return cls
 
 
+def transports() -> dict[str, type[Transport]]:
+    """:data:`TRANSPORTS`, with the built-in ones registered (``zenoh``'s module is imported
+    only when a transport is looked up by name or listed: ``import factory`` does not pay for it)."""
+    from . import zenoh_bus  # noqa: F401  (registers "zenoh")
+
+    return TRANSPORTS
+
+
 def transport_of(bus: Transport | str) -> Transport:
     """``bus`` itself, or the registered transport of that name with its default options.
 
@@ -240,9 +250,9 @@ def transport_of(bus: Transport | str) -> Transport:
     """
     if isinstance(bus, Transport):
         return bus
-    cls = TRANSPORTS.get(bus) if isinstance(bus, str) else None
+    cls = transports().get(bus) if isinstance(bus, str) else None
     if cls is None:
-        raise ValueError(f"bus {bus!r} is not available (expected one of: {', '.join(TRANSPORTS)})")
+        raise ValueError(f"bus {bus!r} is not available (expected one of: {', '.join(transports())})")
     return cls()
 
 

@@ -8,14 +8,21 @@ PEF/OEF, revised Newton-Raphson compensation), :mod:`~factory.robots.camera` (DL
 :mod:`~factory.robots.insertion` (quasi-static peg-in-hole with a remote center compliance, Whitney).
 """
 
-from factory.robots import calibration, camera, gripping, insertion, kinematics, model_file, models
-from factory.robots.calibration import Identification, calibrate, compensate, identify
-from factory.robots.camera import Camera, StereoRig, dlt_calibrate, triangulate
-from factory.robots.gripping import GripResult, grip_trial
-from factory.robots.insertion import SEED_CASE, InsertionResult, insert
-from factory.robots.kinematics import IKError, Link, SerialRobot, SingularConfigurationError
-from factory.robots.model_file import read_model, write_model
-from factory.robots.models import puma560, t3_776
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from factory.robots import calibration, camera, gripping, insertion, kinematics, model_file, models
+    from factory.robots.calibration import Identification, calibrate, compensate, identify
+    from factory.robots.camera import Camera, StereoRig, dlt_calibrate, triangulate
+    from factory.robots.gripping import GripResult, grip_trial
+    from factory.robots.insertion import SEED_CASE, InsertionResult, insert
+    from factory.robots.kinematics import IKError, Link, SerialRobot, SingularConfigurationError
+    from factory.robots.model_file import read_model, write_model
+    from factory.robots.models import puma560, t3_776
 
 __all__ = [
     "SEED_CASE",
@@ -47,3 +54,46 @@ __all__ = [
     "triangulate",
     "write_model",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "Identification": (".calibration", "Identification"),
+    "calibrate": (".calibration", "calibrate"),
+    "compensate": (".calibration", "compensate"),
+    "identify": (".calibration", "identify"),
+    "Camera": (".camera", "Camera"),
+    "StereoRig": (".camera", "StereoRig"),
+    "dlt_calibrate": (".camera", "dlt_calibrate"),
+    "triangulate": (".camera", "triangulate"),
+    "GripResult": (".gripping", "GripResult"),
+    "grip_trial": (".gripping", "grip_trial"),
+    "SEED_CASE": (".insertion", "SEED_CASE"),
+    "InsertionResult": (".insertion", "InsertionResult"),
+    "insert": (".insertion", "insert"),
+    "IKError": (".kinematics", "IKError"),
+    "Link": (".kinematics", "Link"),
+    "SerialRobot": (".kinematics", "SerialRobot"),
+    "SingularConfigurationError": (".kinematics", "SingularConfigurationError"),
+    "read_model": (".model_file", "read_model"),
+    "write_model": (".model_file", "write_model"),
+    "puma560": (".models", "puma560"),
+    "t3_776": (".models", "t3_776"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

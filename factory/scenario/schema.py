@@ -27,6 +27,7 @@ from ..config import Config, Name, PositiveSeconds, Seconds, Seed, config_error
 from ..faults.spec import FaultSpec
 from ..network.topology import NetworkConfig
 from ..provenance import Input, inputs_sha256
+from . import kinds  # noqa: F401  (registers every built-in kind: the schema knows them all)
 from .economics import EconomicsConfig
 from .expand import Origin
 from .locate import Path

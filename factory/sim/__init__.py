@@ -3,27 +3,34 @@
 ``factory.sim`` imports nothing else of ``factory``: only simpy and numpy.
 """
 
-from .distributions import (
-    DISTRIBUTIONS,
-    Distribution,
-    DistributionError,
-    Empirical,
-    Exponential,
-    Fixed,
-    LogNormal,
-    Normal,
-    Sampler,
-    Triangular,
-    Uniform,
-    Weibull,
-    distribution_from_spec,
-)
-from .part import Part
-from .recorder import EVENT_LEVELS, Recorder
-from .simulation import Simulation
-from .states import DOWN_STATES, STATE_NAMES, State, StateTracker, TimeWeighted
-from .streams import Streams, stream_entropy
-from .timeparse import MAX_DURATION_S, DurationError, format_duration, parse_duration
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .distributions import (
+        DISTRIBUTIONS,
+        Distribution,
+        DistributionError,
+        Empirical,
+        Exponential,
+        Fixed,
+        LogNormal,
+        Normal,
+        Sampler,
+        Triangular,
+        Uniform,
+        Weibull,
+        distribution_from_spec,
+    )
+    from .part import Part
+    from .recorder import EVENT_LEVELS, Recorder
+    from .simulation import Simulation
+    from .states import DOWN_STATES, STATE_NAMES, State, StateTracker, TimeWeighted
+    from .streams import Streams, stream_entropy
+    from .timeparse import MAX_DURATION_S, DurationError, format_duration, parse_duration
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -55,3 +62,53 @@ __all__ = [
     "parse_duration",
     "stream_entropy",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "DISTRIBUTIONS": (".distributions", "DISTRIBUTIONS"),
+    "Distribution": (".distributions", "Distribution"),
+    "DistributionError": (".distributions", "DistributionError"),
+    "Empirical": (".distributions", "Empirical"),
+    "Exponential": (".distributions", "Exponential"),
+    "Fixed": (".distributions", "Fixed"),
+    "LogNormal": (".distributions", "LogNormal"),
+    "Normal": (".distributions", "Normal"),
+    "Sampler": (".distributions", "Sampler"),
+    "Triangular": (".distributions", "Triangular"),
+    "Uniform": (".distributions", "Uniform"),
+    "Weibull": (".distributions", "Weibull"),
+    "distribution_from_spec": (".distributions", "distribution_from_spec"),
+    "Part": (".part", "Part"),
+    "EVENT_LEVELS": (".recorder", "EVENT_LEVELS"),
+    "Recorder": (".recorder", "Recorder"),
+    "Simulation": (".simulation", "Simulation"),
+    "DOWN_STATES": (".states", "DOWN_STATES"),
+    "STATE_NAMES": (".states", "STATE_NAMES"),
+    "State": (".states", "State"),
+    "StateTracker": (".states", "StateTracker"),
+    "TimeWeighted": (".states", "TimeWeighted"),
+    "Streams": (".streams", "Streams"),
+    "stream_entropy": (".streams", "stream_entropy"),
+    "MAX_DURATION_S": (".timeparse", "MAX_DURATION_S"),
+    "DurationError": (".timeparse", "DurationError"),
+    "format_duration": (".timeparse", "format_duration"),
+    "parse_duration": (".timeparse", "parse_duration"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

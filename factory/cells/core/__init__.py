@@ -8,32 +8,39 @@ calendars (:mod:`.downtime`) —, how a controller commands its devices
 (:mod:`.motion`).
 """
 
-from .control import Consumption, ControlledDevice, DeviceController, Recipe, begin_operation
-from .downtime import (
-    BreakdownParams,
-    CalendarConfig,
-    CrewConfig,
-    FailureModeConfig,
-    MaintenanceConfig,
-    RepairCrews,
-    StationBreakdown,
-    breakdown,
-)
-from .motion import MotionConfig, MotionController, MotionResult, controlled_motion, motion_controller_of
-from .node import (
-    NODE_KINDS,
-    BuildContext,
-    DowntimeConfig,
-    EquipmentConfig,
-    EquipmentNode,
-    Node,
-    NodeConfig,
-    kinds_in,
-    register_node_kind,
-)
-from .queues import Inlet, ModelError, Queue, TypedQueue
-from .routing import Route, Router, RouteSpec, make_router
-from .server import Phase, Server, Stop
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .control import Consumption, ControlledDevice, DeviceController, Recipe, begin_operation
+    from .downtime import (
+        BreakdownParams,
+        CalendarConfig,
+        CrewConfig,
+        FailureModeConfig,
+        MaintenanceConfig,
+        RepairCrews,
+        StationBreakdown,
+        breakdown,
+    )
+    from .motion import MotionConfig, MotionController, MotionResult, controlled_motion, motion_controller_of
+    from .node import (
+        NODE_KINDS,
+        BuildContext,
+        DowntimeConfig,
+        EquipmentConfig,
+        EquipmentNode,
+        Node,
+        NodeConfig,
+        kinds_in,
+        register_node_kind,
+    )
+    from .queues import Inlet, ModelError, Queue, TypedQueue
+    from .routing import Route, Router, RouteSpec, make_router
+    from .server import Phase, Server, Stop
 
 __all__ = [
     "NODE_KINDS",
@@ -75,3 +82,63 @@ __all__ = [
     "motion_controller_of",
     "register_node_kind",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "Consumption": (".control", "Consumption"),
+    "ControlledDevice": (".control", "ControlledDevice"),
+    "DeviceController": (".control", "DeviceController"),
+    "Recipe": (".control", "Recipe"),
+    "begin_operation": (".control", "begin_operation"),
+    "BreakdownParams": (".downtime", "BreakdownParams"),
+    "CalendarConfig": (".downtime", "CalendarConfig"),
+    "CrewConfig": (".downtime", "CrewConfig"),
+    "FailureModeConfig": (".downtime", "FailureModeConfig"),
+    "MaintenanceConfig": (".downtime", "MaintenanceConfig"),
+    "RepairCrews": (".downtime", "RepairCrews"),
+    "StationBreakdown": (".downtime", "StationBreakdown"),
+    "breakdown": (".downtime", "breakdown"),
+    "MotionConfig": (".motion", "MotionConfig"),
+    "MotionController": (".motion", "MotionController"),
+    "MotionResult": (".motion", "MotionResult"),
+    "controlled_motion": (".motion", "controlled_motion"),
+    "motion_controller_of": (".motion", "motion_controller_of"),
+    "NODE_KINDS": (".node", "NODE_KINDS"),
+    "BuildContext": (".node", "BuildContext"),
+    "DowntimeConfig": (".node", "DowntimeConfig"),
+    "EquipmentConfig": (".node", "EquipmentConfig"),
+    "EquipmentNode": (".node", "EquipmentNode"),
+    "Node": (".node", "Node"),
+    "NodeConfig": (".node", "NodeConfig"),
+    "kinds_in": (".node", "kinds_in"),
+    "register_node_kind": (".node", "register_node_kind"),
+    "Inlet": (".queues", "Inlet"),
+    "ModelError": (".queues", "ModelError"),
+    "Queue": (".queues", "Queue"),
+    "TypedQueue": (".queues", "TypedQueue"),
+    "Route": (".routing", "Route"),
+    "Router": (".routing", "Router"),
+    "RouteSpec": (".routing", "RouteSpec"),
+    "make_router": (".routing", "make_router"),
+    "Phase": (".server", "Phase"),
+    "Server": (".server", "Server"),
+    "Stop": (".server", "Stop"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

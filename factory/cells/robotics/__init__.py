@@ -10,14 +10,21 @@ embedded in a station by :mod:`.embed`; their fault kinds ``miscalibration`` and
 ``gripper-wear`` (:mod:`.faults`).
 """
 
-from .arm import REF_Q, Arm
-from .embed import make_robot_subsims, robot_stats
-from .faults import GripperWear, GripperWearParams, Miscalibration, MiscalibrationParams
-from .outcomes import RobotOutcome
-from .placer import PlaceConfig, Placer, PlacerConfig
-from .robot import GripperConfig, PickConfig, Robot, RobotConfig
-from .robot_model import RobotModelConfig, check_robot_model
-from .subsim import RobotSubsim
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .arm import REF_Q, Arm
+    from .embed import make_robot_subsims, robot_stats
+    from .faults import GripperWear, GripperWearParams, Miscalibration, MiscalibrationParams
+    from .outcomes import RobotOutcome
+    from .placer import PlaceConfig, Placer, PlacerConfig
+    from .robot import GripperConfig, PickConfig, Robot, RobotConfig
+    from .robot_model import RobotModelConfig, check_robot_model
+    from .subsim import RobotSubsim
 
 __all__ = [
     "REF_Q",
@@ -40,3 +47,44 @@ __all__ = [
     "make_robot_subsims",
     "robot_stats",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "REF_Q": (".arm", "REF_Q"),
+    "Arm": (".arm", "Arm"),
+    "make_robot_subsims": (".embed", "make_robot_subsims"),
+    "robot_stats": (".embed", "robot_stats"),
+    "GripperWear": (".faults", "GripperWear"),
+    "GripperWearParams": (".faults", "GripperWearParams"),
+    "Miscalibration": (".faults", "Miscalibration"),
+    "MiscalibrationParams": (".faults", "MiscalibrationParams"),
+    "RobotOutcome": (".outcomes", "RobotOutcome"),
+    "PlaceConfig": (".placer", "PlaceConfig"),
+    "Placer": (".placer", "Placer"),
+    "PlacerConfig": (".placer", "PlacerConfig"),
+    "GripperConfig": (".robot", "GripperConfig"),
+    "PickConfig": (".robot", "PickConfig"),
+    "Robot": (".robot", "Robot"),
+    "RobotConfig": (".robot", "RobotConfig"),
+    "RobotModelConfig": (".robot_model", "RobotModelConfig"),
+    "check_robot_model": (".robot_model", "check_robot_model"),
+    "RobotSubsim": (".subsim", "RobotSubsim"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

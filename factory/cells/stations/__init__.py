@@ -1,14 +1,21 @@
 """Plain stations: sources, sinks, buffers and magazines, machines, assembly by bill of
 materials, manual stations and rework, vision and test stations, conveyors."""
 
-from .assembly import Assembly, AssemblyConfig, consume_into
-from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
-from .conveyor import Conveyor, ConveyorConfig, ConveyorStop
-from .machine import Machine, MachineConfig
-from .manual import Manual, ManualConfig, OperatorPoolConfig, Rework, ReworkConfig
-from .sink import Sink, SinkConfig
-from .source import ScheduleEntry, Source, SourceConfig
-from .vision import Tester, TesterConfig, Vision, VisionConfig
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .assembly import Assembly, AssemblyConfig, consume_into
+    from .buffer import Buffer, BufferConfig, Magazine, MagazineConfig
+    from .conveyor import Conveyor, ConveyorConfig, ConveyorStop
+    from .machine import Machine, MachineConfig
+    from .manual import Manual, ManualConfig, OperatorPoolConfig, Rework, ReworkConfig
+    from .sink import Sink, SinkConfig
+    from .source import ScheduleEntry, Source, SourceConfig
+    from .vision import Tester, TesterConfig, Vision, VisionConfig
 
 __all__ = [
     "Assembly",
@@ -38,3 +45,51 @@ __all__ = [
     "VisionConfig",
     "consume_into",
 ]
+
+#: Where each public name is defined: it is imported on first use (PEP 562), so importing
+#: the package imports none of its modules.
+_LAZY: dict[str, tuple[str, str]] = {
+    "Assembly": (".assembly", "Assembly"),
+    "AssemblyConfig": (".assembly", "AssemblyConfig"),
+    "consume_into": (".assembly", "consume_into"),
+    "Buffer": (".buffer", "Buffer"),
+    "BufferConfig": (".buffer", "BufferConfig"),
+    "Magazine": (".buffer", "Magazine"),
+    "MagazineConfig": (".buffer", "MagazineConfig"),
+    "Conveyor": (".conveyor", "Conveyor"),
+    "ConveyorConfig": (".conveyor", "ConveyorConfig"),
+    "ConveyorStop": (".conveyor", "ConveyorStop"),
+    "Machine": (".machine", "Machine"),
+    "MachineConfig": (".machine", "MachineConfig"),
+    "Manual": (".manual", "Manual"),
+    "ManualConfig": (".manual", "ManualConfig"),
+    "OperatorPoolConfig": (".manual", "OperatorPoolConfig"),
+    "Rework": (".manual", "Rework"),
+    "ReworkConfig": (".manual", "ReworkConfig"),
+    "Sink": (".sink", "Sink"),
+    "SinkConfig": (".sink", "SinkConfig"),
+    "ScheduleEntry": (".source", "ScheduleEntry"),
+    "Source": (".source", "Source"),
+    "SourceConfig": (".source", "SourceConfig"),
+    "Tester": (".vision", "Tester"),
+    "TesterConfig": (".vision", "TesterConfig"),
+    "Vision": (".vision", "Vision"),
+    "VisionConfig": (".vision", "VisionConfig"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use, or a sub-module."""
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
