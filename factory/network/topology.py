@@ -38,7 +38,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
-import networkx as nx
 import simpy
 from pydantic import Field, field_validator
 
@@ -289,6 +288,8 @@ class PlantNetwork:
     def __init__(self, sim: Simulation, config: NetworkConfig) -> None:
         self.sim = sim
         self.config = config
+        import networkx as nx  # here, not with the module: a model without a network imports no networkx
+
         self.graph = nx.Graph()
         self.links: dict[str, Link] = {}
         self._hosts: dict[str, str] = {}
@@ -340,6 +341,8 @@ class PlantNetwork:
         key = (src, dst)
         hops = self._routes.get(key)
         if hops is None:
+            import networkx as nx
+
             nodes = nx.shortest_path(self.graph, src, dst, weight="weight")
             hops = []
             for u, v in itertools.pairwise(nodes):
@@ -401,6 +404,8 @@ class PlantNetwork:
         link = self.links[name]
         g = self.graph.copy()
         g.remove_edge(link.a, link.b)
+        import networkx as nx
+
         reach = nx.node_connected_component(g, BACKBONE)
         return sorted(h for h in self._hosts if h not in reach)
 

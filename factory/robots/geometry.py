@@ -12,7 +12,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 __all__ = ["CircleFit", "Line", "classify_pair", "fit_circle", "fit_plane", "fit_rigid"]
 
@@ -137,6 +136,8 @@ def fit_circle(points: ArrayLike, readings: ArrayLike | None = None) -> CircleFi
 
     p0 = np.array([cx, cy, r])
     if float(np.abs(resid(p0)).max()) > 1e-13:
+        from scipy.optimize import least_squares  # only for a noisy fit: importing robots costs no scipy
+
         p0 = least_squares(resid, p0, xtol=1e-15, ftol=1e-15, gtol=1e-15).x
     cx, cy, r = (float(val) * scale for val in p0)
     if r < 1e-9:

@@ -50,7 +50,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import pymunk
 
 __all__ = [
     "DT_S",
@@ -226,6 +225,8 @@ def grip_trial(
     given, the actuator force and the sensor readings get Gaussian noise of relative size ``noise_rel``;
     ``record`` keep a :class:`GripTrace`.
     """
+    import pymunk  # here, not with the module: a station that reads its surrogate table runs no physics
+
     for name, value in (
         ("mass_kg", mass_kg),
         ("mu", mu),

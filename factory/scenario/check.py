@@ -8,9 +8,7 @@ on a document that passed schema validation.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Any, cast
-
-import networkx as nx
+from typing import TYPE_CHECKING, Any, cast
 
 from ..cells.core.motion import MotionConfig
 from ..cells.core.node import NODE_KINDS, EquipmentNode, NodeConfig
@@ -28,6 +26,9 @@ from .errors import Key, Problem
 from .horizon import fault_occurrence_problems, horizon_problems
 from .schema import Scenario
 from .urpp import UrppScenarioConfig
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = [
     "Problem",
@@ -213,34 +214,55 @@ def _check_routes(scn: Scenario) -> Iterator[Problem]:
                     )
 
 
-def flow_graph(scn: Scenario) -> nx.DiGraph:
-    """The material-flow graph: an edge for every route and every robot pick."""
-    g = nx.DiGraph()
-    for _, _, cfg in _nodes(scn):
-        g.add_node(cfg.name)
+def _flow_edges(scn: Scenario) -> Iterator[tuple[str, str]]:
+    """The edges of the material flow: one for every route and every robot pick."""
     for _, _, cfg in _nodes(scn):
         for spec in cfg.route_specs().values():
             for _, target in _route_targets(spec):
-                g.add_edge(cfg.name, target)
+                yield cfg.name, target
         for _, kind, name in cfg.references():
             if kind == "pick":
-                g.add_edge(name, cfg.name)
+                yield name, cfg.name
+
+
+def flow_graph(scn: Scenario) -> nx.DiGraph:
+    """The material-flow graph: an edge for every route and every robot pick."""
+    import networkx as nx  # here, not with the module: a valid scenario is checked without it
+
+    g = nx.DiGraph()
+    for _, _, cfg in _nodes(scn):
+        g.add_node(cfg.name)
+    g.add_edges_from(_flow_edges(scn))
     return g
 
 
+def _reachable(starts: set[str], edges: dict[str, set[str]]) -> set[str]:
+    """``starts`` and every node reached from one of them along ``edges`` (node -> next nodes)."""
+    seen = set(starts)
+    todo = list(starts)
+    while todo:
+        for nxt in edges.get(todo.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
 def _check_flow(scn: Scenario) -> Iterator[Problem]:
-    g = flow_graph(scn)
+    forward: dict[str, set[str]] = {}
+    backward: dict[str, set[str]] = {}
+    for a, b in _flow_edges(scn):
+        forward.setdefault(a, set()).add(b)
+        backward.setdefault(b, set()).add(a)
     sinks = {cfg.name for cfg in scn.sinks}
-    creators = [cfg.name for _, _, cfg in _nodes(scn) if cfg.creates()]
-    reached: set[str] = set()
-    for c in creators:
-        reached |= {c} | nx.descendants(g, c)
-    can_exit: set[str] = set(sinks)
-    for s in sinks:
-        can_exit |= nx.ancestors(g, s)
+    reached = _reachable({cfg.name for _, _, cfg in _nodes(scn) if cfg.creates()}, forward)
+    can_exit = _reachable(sinks, backward)
     dead = {n for n in reached if n not in can_exit}
     if not dead:
         return
+    import networkx as nx  # only to say where the parts get stuck
+
+    g = flow_graph(scn)
     index = {cfg.name: (section, i, cfg) for section, i, cfg in _nodes(scn)}
 
     def order(n: str) -> tuple[int, int]:

@@ -84,9 +84,8 @@ import logging
 import math
 import sys
 from collections.abc import Generator
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import networkx as nx
 import simpy
 from pydantic import Field
 
@@ -95,6 +94,9 @@ from ..sim.simulation import Simulation
 from .elements import BufferEntry, Copy, Element, Hold, LinkElement, Plan, SwitchElement
 from .records import MessageRecord, NetworkStats
 from .topology import Node, Route, disjoint_paths
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["SWITCHING_MODES", "SwitchNetwork", "SwitchingConfig", "zero_load_latency_s"]
 

@@ -58,9 +58,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
-import networkx as nx
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = [
     "Link",
@@ -175,6 +176,8 @@ def build_esdn(n_ports: int, extra_stage: bool = True) -> nx.DiGraph:
 
     def shuffle(line: int) -> int:  # perfect shuffle: rotate the k-bit line number left
         return ((line << 1) | (line >> (k - 1))) & mask if k > 0 else line
+
+    import networkx as nx  # here, not with the module: importing the URPP costs no networkx
 
     G = nx.DiGraph(n_ports=n_ports, stages=stages, extra_stage=extra_stage, name="urpp/esdn")
     for i in range(n_ports):

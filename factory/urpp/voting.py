@@ -49,7 +49,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
-import networkx as nx
 import numpy as np
 
 __all__ = [
@@ -314,6 +313,8 @@ def formalised_majority(values: tuple[Any, ...], tolerance: float | None) -> Vot
     arrays = _numeric(values)
     if 2 * len(arrays) <= len(values):
         return _no_agreement("formalised-majority", values)
+    import networkx as nx  # here, not with the module: the other voters need no graph
+
     agree = nx.Graph()
     agree.add_nodes_from(arrays)
     idx = sorted(arrays)
