@@ -131,7 +131,9 @@ def config_error(message: str, sub: str | None = None) -> PydanticCustomError:
 class Config(BaseModel):
     """Base of every component configuration: frozen, unknown keys refused."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, populate_by_name=True, strict=True, allow_inf_nan=False, defer_build=True
+    )
 
     #: Short description of the table for docs/scenarios.md.
     doc_title: ClassVar[str] = ""

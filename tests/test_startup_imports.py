@@ -76,7 +76,9 @@ def test_help_loads_no_model_and_no_heavy_library() -> None:
     modules = _modules("from factory.cli import main\nmain(['--help'])")
     assert _loaded(modules, HEAVY + MODEL) == []
     assert not {m for m in modules if m.startswith(("factory.cells", "factory.cim", "factory.network", "factory.api"))}
-    out = subprocess.run([sys.executable, "-m", "factory", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "factory", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     for command in ("run", "validate", "campaign", "urpp", "watch", "inject", "agent", "report"):
         assert f"    {command} " in out.stdout, out.stdout
