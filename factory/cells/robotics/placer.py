@@ -24,7 +24,7 @@ placement; re-picks add their grip time. ``placement_ppm`` may then not be given
 from __future__ import annotations
 
 from collections.abc import Generator
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import simpy
 from pydantic import Field, model_validator
@@ -39,9 +39,10 @@ from ..core.node import BuildContext, EquipmentConfig, EquipmentNode, register_n
 from ..core.queues import ModelError, Queue
 from ..core.server import Server
 from ..feeding.components import Feeder, FeederConfig
-from .embed import make_robot_subsims, robot_stats
 from .robot_model import RobotModelConfig, check_robot_model
-from .subsim import RobotSubsim
+
+if TYPE_CHECKING:
+    from .subsim import RobotSubsim
 
 __all__ = ["PlaceConfig", "Placer", "PlacerConfig"]
 
@@ -115,6 +116,8 @@ class Placer(EquipmentNode):
         self._default = tuple((p.part, p.qty) for p in config.places)
         self.n_placed = 0
         #: One robot sub-simulation per server when the station has a ``robot_model``.
+        from .embed import make_robot_subsims  # here: the schema and a line without robots need no kinematics
+
         self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
         #: The motion controller of ``config.controller`` (None: the robot's own).
         self.motion = motion_controller_of(self, config.controller, ctx.extras)
@@ -212,6 +215,8 @@ class Placer(EquipmentNode):
         row["placed"] = self.n_placed
         row["refills"] = sum(f.n_refills for f in self.feeders.values())
         if self.robot_subsims:
+            from .embed import robot_stats
+
             row.update(robot_stats(self.robot_subsims))
         return row
 

@@ -26,7 +26,7 @@ a placement beyond tolerance or a failed insertion makes the unit defective
 from __future__ import annotations
 
 from collections.abc import Generator, Mapping
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import simpy
 from pydantic import Field, model_validator
@@ -40,9 +40,10 @@ from ..core.node import BuildContext, EquipmentConfig, EquipmentNode, Node, regi
 from ..core.queues import ModelError, Queue, TypedQueue
 from ..core.server import Server
 from ..stations.assembly import consume_into
-from .embed import make_robot_subsims, robot_stats
 from .robot_model import RobotModelConfig, check_robot_model
-from .subsim import RobotSubsim
+
+if TYPE_CHECKING:
+    from .subsim import RobotSubsim
 
 __all__ = ["GripperConfig", "PickConfig", "Robot", "RobotConfig"]
 
@@ -137,6 +138,8 @@ class Robot(EquipmentNode):
         self.n_dropped = 0
         self.n_misgrips = 0
         #: One robot sub-simulation per server when the station has a ``robot_model``.
+        from .embed import make_robot_subsims  # here: the schema and a line without robots need no kinematics
+
         self.robot_subsims: list[RobotSubsim] = make_robot_subsims(self, config.robot_model)
         #: The motion controller of ``config.controller`` (None: the robot's own).
         self.motion = motion_controller_of(self, config.controller, ctx.extras)
@@ -255,6 +258,8 @@ class Robot(EquipmentNode):
     def raw_stats(self) -> dict[str, Any]:
         row = super().raw_stats()
         if self.robot_subsims:
+            from .embed import robot_stats
+
             row.update(robot_stats(self.robot_subsims))
         return row
 
