@@ -12,12 +12,19 @@ models their effect (``factory.cells.core.downtime`` registers ``station-breakdo
 ``factory.network.topology`` registers ``link-cut``, ...). A scenario naming a
 kind that nobody registered is an error, never a no-op.
 
->>> sorted(k for k in FAULT_KINDS if k.startswith("station"))  # once factory is imported
+The built-in kinds are all registered once a scenario is loaded, or when the registry is
+taken from the package (:mod:`factory.scenario.kinds` imports their modules):
+
+>>> import factory
+>>> sorted(k for k in factory.FAULT_KINDS if k.startswith("station"))
 ['station-breakdown']
+>>> factory.FAULT_KINDS is FAULT_KINDS
+True
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
@@ -35,6 +42,7 @@ __all__ = [
     "Injected",
     "NoParams",
     "kind_names",
+    "load_builtin_kinds",
     "register_fault_kind",
 ]
 
@@ -126,5 +134,16 @@ def register_fault_kind(cls: K) -> K:
 
 
 def kind_names() -> list[str]:
-    """The registered kinds, sorted."""
+    """The registered kinds, sorted (every built-in one among them: :func:`load_builtin_kinds`)."""
+    load_builtin_kinds()
     return sorted(FAULT_KINDS)
+
+
+def load_builtin_kinds() -> None:
+    """Register every built-in kind (of faults and of the rest: stations, computers, voters).
+
+    They register themselves in the rooms that model them (``cells``, ``cim``, ``network``,
+    ``urpp``), which this room may not import, and the packages import their modules only
+    when asked; :mod:`factory.scenario.kinds` names them all, so it is imported here by name.
+    """
+    importlib.import_module("factory.scenario.kinds")

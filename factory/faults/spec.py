@@ -32,7 +32,7 @@ from typing import Any
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..config import Config, Dist, Name, PositiveCount, Seconds, config_error
-from .registry import FAULT_KINDS, kind_names
+from .registry import FAULT_KINDS, kind_names, load_builtin_kinds
 
 __all__ = ["FaultSpec", "TriggerConfig", "matches"]
 
@@ -79,6 +79,8 @@ class FaultSpec(Config):
     @field_validator("kind")
     @classmethod
     def _known(cls, v: str) -> str:
+        if v not in FAULT_KINDS:
+            load_builtin_kinds()  # a kind of a module not imported yet
         if v not in FAULT_KINDS:
             raise config_error(f"unknown fault kind {v!r} (expected one of: {', '.join(kind_names())})")
         return v
