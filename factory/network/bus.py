@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import simpy
 
 from ..sim.simulation import Simulation
-from .messages import Message, decode, shareable
+from .messages import Message, canonical, decode, shareable
 from .topology import PlantNetwork
 from .transport import TransportError
 
@@ -117,7 +117,9 @@ class Bus:
         self._pending: dict[float, list[tuple[Header, bytes]]] = {}
         self._armed: set[float] = set()
         #: Recently decoded payloads (a message sent to several receivers is decoded once;
-        #: decoding is a pure function of the bytes, so this changes nothing else).
+        #: decoding is a pure function of the bytes, so this changes nothing else), and
+        #: the canonical messages sent (:func:`~factory.network.messages.canonical`), which
+        #: stand for the decoding of their own bytes.
         self._decoded: dict[bytes, Message] = {}
         #: Called with a controller's path when its process has vanished (see :meth:`vanished`).
         self.presence_hooks: list[Callable[[str], None]] = []
@@ -158,6 +160,13 @@ class Bus:
             self.key(dest, msg.TYPE),
         )
         payload = msg.encode()
+        if canonical(msg):
+            # the receiver of these very bytes gets the message itself (what decoding them
+            # would give: an equal message, values of the same types), not a decoded copy
+            cache = self._decoded
+            if len(cache) >= _DECODE_CACHE:
+                cache.clear()
+            cache[payload] = msg
         size = len(payload) + msg.payload_size() + HEADER_BYTES
         record = MessageRecord(seq, header.msg_id, attempt, source, dest, msg.TYPE, size, header.sent_s)
         self.records.append(record)

@@ -49,6 +49,7 @@ __all__ = [
     "QualityResult",
     "StatusReport",
     "WorkOrderRelease",
+    "canonical",
     "decode",
     "register_message",
     "shareable",
@@ -87,6 +88,13 @@ class Message:
         wire: bytes | None = self.__dict__.get("_wire")
         if wire is not None:
             return wire
+        fast = _FAST[type(self)]
+        if fast is not None:
+            wire = fast(self)
+            if wire is not None:
+                object.__setattr__(self, "_wire", wire)
+                object.__setattr__(self, "_canonical", True)
+                return wire
         doc = {"type": self.TYPE, "v": self.VERSION, "body": self.body()}
         try:
             wire = _ENCODER.encode(doc).encode()
@@ -118,6 +126,8 @@ _LAYOUT: dict[type[Message], list[tuple[str, str]]] = {}
 _DEFAULTS: dict[type[Message], list[tuple[str, Callable[[], Any]]]] = {}
 #: Classes with a field that can change in place (a dict): never cached.
 _MUTABLE: set[type[Message]] = set()
+#: Per class: its compiled encoder (:func:`_compile_encoder`), or None.
+_FAST: dict[type[Message], Callable[[Message], bytes | None] | None] = {}
 
 
 def register_message(cls: M) -> M:
@@ -151,12 +161,88 @@ def register_message(cls: M) -> M:
         raise TypeError(f"{cls.__name__}: message types have no __post_init__ (decode does not call it)")
     if any(container == "dict" for _, container in _LAYOUT[cls]):
         _MUTABLE.add(cls)
+    _FAST[cls] = None if cls in _MUTABLE else _compile_encoder(cls, {f.name: hints[f.name] for f in fields})
     MESSAGE_TYPES[cls.TYPE] = cls
     return cls
 
 
 def _constant(value: Any) -> Callable[[], Any]:
     return lambda: value
+
+
+#: Field types the compiled encoders write themselves: the check of a value (``{v}``),
+#: true when it is *not* of the type, and its JSON text.
+_PLAIN: dict[Any, tuple[str, str]] = {
+    str: ("type({v}) is not str", "_s({v})"),
+    int: ("type({v}) is not int", "_i({v})"),
+    float: ("type({v}) is not float or not _fin({v})", "_f({v})"),
+    bool: ("type({v}) is not bool", "('true' if {v} else 'false')"),
+    str | None: ("{v} is not None and type({v}) is not str", "('null' if {v} is None else _s({v}))"),
+    int | None: ("{v} is not None and type({v}) is not int", "('null' if {v} is None else _i({v}))"),
+    float | None: (
+        "{v} is not None and (type({v}) is not float or not _fin({v}))",
+        "('null' if {v} is None else _f({v}))",
+    ),
+    tuple[str, ...]: ("type({v}) is not tuple or not _all_str({v})", "('[' + ','.join(map(_s, {v})) + ']')"),
+    tuple[int, ...]: ("type({v}) is not tuple or not _all_int({v})", "('[' + ','.join(map(_i, {v})) + ']')"),
+}
+
+
+def _all_str(values: tuple[Any, ...]) -> bool:
+    return all(type(v) is str for v in values)
+
+
+def _all_int(values: tuple[Any, ...]) -> bool:
+    return all(type(v) is int for v in values)
+
+
+def _compile_encoder(cls: type[Message], hints: dict[str, Any]) -> Callable[[Message], bytes | None] | None:
+    """A function writing the canonical bytes of a ``cls`` message directly (no dict, no
+    general JSON encoder), or None if a field type is not one it writes.
+
+    It returns None for a message whose fields do not all hold exactly their declared
+    plain types (an ``int`` in a ``float`` field, a ``list`` for a tuple, a subclass of
+    ``str``...): those take the general encoder, which writes what is there. So its
+    bytes are always those of the general encoder (a test compares them), and a
+    message it encodes is *canonical*: :func:`decode` of its bytes gives an equal
+    message with values of the same types (see :func:`canonical`).
+    """
+    if any(hint not in _PLAIN for hint in hints.values()):
+        return None
+    names = sorted(hints)
+    lines = [f"def encode_{cls.__name__}(m):", "    d = m.__dict__"]
+    parts = []
+    for i, name in enumerate(names):
+        check, text = _PLAIN[hints[name]]
+        v = f"v{i}"
+        lines.append(f"    {v} = d[{name!r}]")
+        lines.append(f"    if {check.format(v=v)}:")
+        lines.append("        return None")
+        key = json.dumps(name) + ":"
+        parts.append(repr(("," if i else "") + key) + " + " + text.format(v=v))
+    head = repr('{"body":{')
+    tail = repr("}," + '"type":' + json.dumps(cls.TYPE, ensure_ascii=False) + ',"v":' + repr(cls.VERSION) + "}")
+    body = " + ".join(parts) if parts else "''"
+    lines.append(f"    return ({head} + {body} + {tail}).encode()")
+    scope: dict[str, Any] = {
+        "_s": json.encoder.encode_basestring,  # type: ignore[attr-defined]
+        "_i": int.__repr__,
+        "_f": float.__repr__,
+        "_fin": math.isfinite,
+        "_all_str": _all_str,
+        "_all_int": _all_int,
+    }
+    exec("\n".join(lines), scope)  # the source is made above from field names and types
+    fn: Callable[[Message], bytes | None] = scope[f"encode_{cls.__name__}"]
+    return fn
+
+
+def canonical(msg: Message) -> bool:
+    """Whether ``msg`` has been encoded (:meth:`Message.encode`) and :func:`decode` of its
+    bytes gives a message equal to it with values of the same types, so that ``msg``
+    itself may stand for its decoding (a bus that delivers the very bytes it sent needs
+    not decode them)."""
+    return "_canonical" in msg.__dict__
 
 
 def shareable(cls: type[Message]) -> bool:
