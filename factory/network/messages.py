@@ -225,7 +225,7 @@ def _compile_encoder(cls: type[Message], hints: dict[str, Any]) -> Callable[[Mes
     body = " + ".join(parts) if parts else "''"
     lines.append(f"    return ({head} + {body} + {tail}).encode()")
     scope: dict[str, Any] = {
-        "_s": json.encoder.encode_basestring,  # type: ignore[attr-defined]
+        "_s": json.encoder.encode_basestring,
         "_i": int.__repr__,
         "_f": float.__repr__,
         "_fin": math.isfinite,

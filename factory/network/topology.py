@@ -33,10 +33,8 @@ messages routed over the cut link are affected.
 from __future__ import annotations
 
 import itertools
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, ClassVar, TypeVar
+from typing import Any
 
 import networkx as nx
 import simpy
@@ -45,6 +43,7 @@ from pydantic import Field, field_validator
 from ..config import Config, Count, Name, PositiveReal, PositiveSeconds, Seconds, config_error
 from ..faults.registry import FaultContext, FaultKind, Injected, register_fault_kind
 from ..sim.simulation import Simulation
+from .links import LINK_KINDS, Link, SwitchedLink, Transfer, register_link_kind
 
 __all__ = [
     "LINK_KINDS",
@@ -114,171 +113,6 @@ class NetworkConfig(Config):
     outages: list[OutageConfig] = Field(default_factory=list, description="Scheduled link cuts.")
 
 
-@dataclass(slots=True)
-class Transfer:
-    """One message in flight: its route, size and what to do when it arrives or is lost."""
-
-    size_bytes: int
-    hops: list[tuple[Link, int]]
-    on_arrival: Callable[[], None]
-    on_drop: Callable[[str], None]
-    hop: int = 0
-    queued_s: float = 0.0
-    #: The callback of its hop timers, ``hop_done(event)`` (made once per transfer: it calls
-    #: :meth:`PlantNetwork.hop_done`).
-    hop_done: Callable[[Any], None] | None = None
-    #: Called with the arrival time, seconds, when it starts its last hop (see :meth:`PlantNetwork.transmit`).
-    on_last_hop: Callable[[float], None] | None = None
-
-
-class Link:
-    """A full-duplex link between two network nodes ``a`` and ``b``: the interface of a link kind.
-
-    A kind subclasses it, sets :attr:`kind` and implements :meth:`offer`; it may
-    extend :meth:`cut`, :meth:`restore` and :meth:`stats`, and is registered with
-    :func:`register_link_kind`. The network makes one per link, with the link type's
-    :class:`LinkConfig`, and calls :meth:`offer` for every transfer that reaches it
-    (direction ``d``: 0 from ``a`` to ``b``, 1 from ``b`` to ``a``). The counters
-    (:attr:`n_sent`, :attr:`n_queued`, :attr:`n_dropped`) are the kind's to keep.
-    """
-
-    __slots__ = (
-        "a",
-        "b",
-        "bandwidth_bps",
-        "buffer",
-        "latency_s",
-        "n_dropped",
-        "n_queued",
-        "n_sent",
-        "name",
-        "network",
-        "sim",
-        "up",
-    )
-
-    #: The registered name (``kind`` in a link table).
-    kind: ClassVar[str] = ""
-
-    def __init__(self, network: PlantNetwork, name: str, a: str, b: str, config: LinkConfig) -> None:
-        self.network = network
-        self.sim = network.sim
-        self.name = name
-        self.a = a
-        self.b = b
-        self.latency_s = float(config.latency)
-        self.bandwidth_bps = config.bandwidth_mbps * 1e6
-        self.buffer = config.buffer
-        self.up = True
-        self.n_sent = 0
-        self.n_dropped = 0
-        self.n_queued = 0
-
-    def direction(self, frm: str) -> int:
-        """0 for traffic from :attr:`a`, 1 from :attr:`b`."""
-        return 0 if frm == self.a else 1
-
-    def offer(self, t: Transfer, d: int) -> None:  # pragma: no cover - abstract
-        """Transfer ``t`` reaches this link in direction ``d``: carry it and, when it is
-        across, have ``t.hop_done`` called as the only callback of a kernel event (a timer;
-        it calls :meth:`PlantNetwork.hop_done`), or drop it (``t.on_drop(self.name)``). On the last hop of its route
-        (``t.hop == len(t.hops) - 1``) call ``t.on_last_hop(arrival_s)``, if set, as soon
-        as its arrival time is certain."""
-        raise NotImplementedError
-
-    def cut(self) -> None:
-        """The link goes down (logged ``link-down``); what it does with traffic meanwhile is the kind's."""
-        if self.up:
-            self.up = False
-            self.sim.recorder.log("link-down", self.name)
-
-    def restore(self) -> None:
-        """The link is back (logged ``link-up``)."""
-        if not self.up:
-            self.up = True
-            self.sim.recorder.log("link-up", self.name)
-
-    def stats(self) -> dict[str, Any]:
-        """The link's row of the links table."""
-        return {
-            "link": self.name,
-            "latency_s": self.latency_s,
-            "bandwidth_mbps": self.bandwidth_bps / 1e6,
-            "sent": self.n_sent,
-            "queued": self.n_queued,
-            "dropped": self.n_dropped,
-            "up": self.up,
-        }
-
-
-#: Registered link kinds by name.
-LINK_KINDS: dict[str, type[Link]] = {}
-
-L = TypeVar("L", bound=type[Link])
-
-
-def register_link_kind(cls: L) -> L:
-    """Class decorator: register a :class:`Link` subclass under its ``kind``."""
-    if not cls.kind:
-        raise ValueError(f"{cls.__name__} has no kind")
-    if cls.kind in LINK_KINDS and LINK_KINDS[cls.kind] is not cls:
-        raise ValueError(f"link kind {cls.kind!r} is already registered ({LINK_KINDS[cls.kind].__name__})")
-    LINK_KINDS[cls.kind] = cls
-    return cls
-
-
-@register_link_kind
-class SwitchedLink(Link):
-    """A switched, store-and-forward link (the default kind): FIFO per direction, each
-    message takes ``size x 8 / bandwidth`` to send and ``latency`` to arrive; while cut it
-    queues up to ``buffer`` messages and drops the rest, and sends the queue in order
-    when restored."""
-
-    __slots__ = ("busy_until", "queued")
-    kind = "switched"
-
-    def __init__(self, network: PlantNetwork, name: str, a: str, b: str, config: LinkConfig) -> None:
-        super().__init__(network, name, a, b, config)
-        #: When each direction is free again, seconds.
-        self.busy_until = [0.0, 0.0]
-        #: What reached the link while it was cut: (direction, transfer), in order.
-        self.queued: deque[tuple[int, Transfer]] = deque()
-
-    def offer(self, t: Transfer, d: int) -> None:
-        if not self.up:
-            if len(self.queued) >= self.buffer:
-                self.n_dropped += 1
-                self.sim.recorder.log("drop", self.name, -1, str(t.size_bytes))
-                t.on_drop(self.name)
-                return
-            self.n_queued += 1
-            t.queued_s = self.sim.now
-            self.queued.append((d, t))
-            return
-        self._send(d, t)
-
-    def _send(self, d: int, t: Transfer) -> None:
-        env = self.sim.env
-        now = env.now
-        busy = self.busy_until
-        done = (now if now > busy[d] else busy[d]) + t.size_bytes * 8.0 / self.bandwidth_bps
-        busy[d] = done
-        self.n_sent += 1
-        if t.on_last_hop is not None and t.hop == len(t.hops) - 1:
-            t.on_last_hop(done + self.latency_s)
-        timer = simpy.Timeout(env, done + self.latency_s - now)
-        timer.callbacks.append(t.hop_done)  # type: ignore[arg-type]
-
-    def restore(self) -> None:
-        """Restore the link and send its queue in order (logged ``link-up`` with the queue's length)."""
-        if not self.up:
-            self.up = True
-            self.sim.recorder.log("link-up", self.name, -1, str(len(self.queued)))
-            while self.queued:
-                d, t = self.queued.popleft()
-                self._send(d, t)
-
-
 def _short(node: str) -> str:
     return node.rsplit("/", 1)[-1]
 
@@ -293,6 +127,14 @@ class PlantNetwork:
         self.links: dict[str, Link] = {}
         self._hosts: dict[str, str] = {}
         self._routes: dict[tuple[str, str], list[tuple[Link, int]]] = {}
+        self._serial = itertools.count()
+        #: Transfers delivered with one timer over reserved links, and those recalled.
+        self.n_reserved = 0
+        self.n_recalled = 0
+        self._recalled: list[tuple[float, Transfer]] = []
+        self._recall_depth = 0
+        #: Per (link, direction): the recalled transfers whose timers bring them to it, (time s, transfer).
+        self._due: dict[tuple[Link, int], list[tuple[float, Transfer]]] = {}
         self.graph.add_node(BACKBONE)
         for area, acfg in sorted(config.areas.items()):
             switch = f"area/{area}"
@@ -366,16 +208,129 @@ class PlantNetwork:
         is called when the message starts its last hop: from then on nothing (no cut)
         changes when it arrives, at least the last link's latency later."""
         t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop, on_last_hop=on_last_hop)
+        t.serial = next(self._serial)
         t.hop_done = lambda _: self.hop_done(t)
         if not t.hops:
             if on_last_hop is not None:
                 on_last_hop(self.sim.now)
             timer = self.sim.timeout(0.0)
             timer.callbacks.append(lambda _: on_arrival())
-        else:
+        elif on_last_hop is not None or len(t.hops) == 1 or not self._reserve(t):
+            if self._due:
+                self._early(t, 0)
             link, d = t.hops[0]
             link.offer(t, d)
         return t
+
+    def _reserve(self, t: Transfer) -> bool:
+        """Deliver ``t`` with one timer if every link of its route can hold it ahead
+        (:meth:`Link.reservable`): the same times as hop by hop, one kernel event."""
+        now = self.sim.now
+        arrival = now
+        arr = t.arrivals
+        for hop, (link, d) in enumerate(t.hops):
+            arr.append(arrival)
+            across = link.reservable(t, d, hop, arrival)
+            if across is None:
+                arr.clear()
+                return False
+            arrival = across
+        # Hop by hop, a hop's timer fires at (offer time + (across - offer time)): that is
+        # ``across`` exactly when the subtraction is (Sterbenz: offer >= across / 2), and so
+        # is a recall's timer (now + (across - now)) after ``now``: then the times are the same.
+        if not (arrival <= 2.0 * now):
+            arr.clear()
+            return False
+        arr.append(arrival)
+        for hop, (link, d) in enumerate(t.hops):
+            link.reserve(t, d, hop, arr[hop])
+        t.reserved = True
+        self.n_reserved += 1
+        epoch = t.epoch
+        timer = simpy.Timeout(self.sim.env, arrival - now)
+        timer.callbacks.append(lambda _: self._arrived(t, epoch))
+        return True
+
+    def _arrived(self, t: Transfer, epoch: int) -> None:
+        if t.epoch == epoch:  # not recalled
+            t.reserved = False
+            t.hop = len(t.hops)
+            t.on_arrival()
+
+    def recall(self, transfers: list[Transfer], at: Link) -> None:
+        """The reservations of ``transfers`` at link ``at`` cannot hold (the link's kind says
+        so): from where each is now it goes hop by hop, at the times it would have had
+        (``at`` it has not reached yet, even if it would now)."""
+        outer = self._recall_depth == 0
+        self._recall_depth += 1
+        for t in transfers:
+            self._recall(t, at)
+        self._recall_depth -= 1
+        if outer and self._recalled:  # the timers, in the order hop by hop has them
+            batch = sorted(self._recalled, key=lambda at: (at[0], *at[1].key(at[1].hop + 1)))
+            self._recalled.clear()
+            env = self.sim.env
+            now = env.now
+            for across, t in batch:
+                # its current hop's timer, at the time hop by hop it has (exact: see _reserve)
+                timer = simpy.Timeout(env, across - now)
+                timer.callbacks.append(self._due_timer(t))
+                if t.hop + 1 < len(t.hops):
+                    # hop by hop its timer is older than those made since: at a tie at the next
+                    # link it may have to come first (see _early)
+                    self._due.setdefault(t.hops[t.hop + 1], []).append((across, t))
+
+    def _due_timer(self, t: Transfer) -> Callable[[Any], None]:
+        epoch = t.epoch
+
+        def due(_: Any) -> None:
+            if t.epoch == epoch:
+                self._forget_due(t)
+                self.hop_done(t)
+
+        return due
+
+    def _forget_due(self, t: Transfer) -> None:
+        if t.hop + 1 < len(t.hops):
+            key = t.hops[t.hop + 1]
+            due = self._due[key]
+            due[:] = [e for e in due if e[1] is not t]
+            if not due:
+                del self._due[key]
+
+    def _early(self, t: Transfer, hop: int) -> None:
+        """``t`` reaches link ``hop`` of its route now: first the recalled transfers whose
+        timers (made at the recall) fire now too but, hop by hop, would have fired first."""
+        due = self._due.get(t.hops[hop])
+        if due:
+            now = self.sim.now
+            mine = (now, *t.key(hop))
+            first = sorted(((a, *o.key(o.hop + 1)), o) for a, o in due if (a, *o.key(o.hop + 1)) < mine)
+            for _, other in first:
+                other.epoch += 1  # its timer does nothing
+                self._forget_due(other)
+                self.hop_done(other)
+
+    def _recall(self, t: Transfer, at: Link) -> None:
+        if not t.reserved:
+            return
+        now = self.sim.now
+        arr = t.arrivals  # one more than its links: the last is its arrival
+        hops = t.hops
+        hop = 0  # the hop it is on: the last link it has reached
+        while hop + 1 < len(hops) and (arr[hop + 1] < now or (arr[hop + 1] == now and hops[hop + 1][0] is not at)):
+            hop += 1
+        if hop + 1 == len(hops):
+            return  # on its last link: nothing ahead to recall
+        t.reserved = False
+        t.epoch += 1
+        self.n_recalled += 1
+        for k in range(len(hops) - 1, hop, -1):
+            link, d = hops[k]
+            link.unreserve(t, d, k)
+        t.hop = hop
+        self._recalled.append((arr[hop + 1], t))
+        del arr[hop + 1 :]
 
     def hop_done(self, t: Transfer) -> None:
         """``t`` is across its current link: offer it to the next, or it has arrived."""
@@ -383,6 +338,8 @@ class PlantNetwork:
         if t.hop == len(t.hops):
             t.on_arrival()
         else:
+            if self._due:
+                self._early(t, t.hop)
             link, d = t.hops[t.hop]
             link.offer(t, d)
 
