@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from factory.network import MESSAGE_TYPES, CustomerOrder, Message, MessageError, ProgramDownload, decode
+from factory.network import MESSAGE_TYPES, Ack, CustomerOrder, Message, MessageError, ProgramDownload, decode
+from factory.network.messages import canonical
 
 TEXT = st.text(max_size=12)
 FLOATS = st.floats(allow_nan=False, allow_infinity=False)
@@ -150,3 +151,61 @@ def test_a_message_is_encoded_once_and_decoded_copies_do_not_share_mutable_field
             b'{"body":{"source":"cim/a","state":"up","t_s":1.0},"type":"status-report","v":1}'
         ).counts
     )  # type: ignore[attr-defined]
+
+
+def _general(msg: Message) -> bytes:
+    """The general canonical encoder (the second implementation of the compiled ones)."""
+    doc = {"type": msg.TYPE, "v": msg.VERSION, "body": msg.body()}
+    return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode()
+
+
+@pytest.mark.parametrize("mtype", sorted(MESSAGE_TYPES))
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_the_compiled_encoder_writes_the_general_bytes(mtype: str, data: st.DataObject) -> None:
+    msg = data.draw(messages(MESSAGE_TYPES[mtype]))
+    assert msg.encode() == _general(msg)
+    if canonical(msg):  # it stands for its decoding: equal, values of the same types
+        back = decode(msg.encode())
+        assert back == msg and all(type(getattr(back, f)) is type(getattr(msg, f)) for f in _names(msg))
+
+
+def _names(msg: Message) -> list[str]:
+    return [f.name for f in dataclasses.fields(msg)]
+
+
+class _Text(str):
+    pass
+
+
+@pytest.mark.parametrize(
+    "msg",
+    [
+        CustomerOrder(order_id="o", variant="v", options=(), placed_s=0, due_s=1.0),  # int in a float field
+        CustomerOrder(order_id="o", variant="v", options=["a"], placed_s=0.0, due_s=1.0),  # type: ignore[arg-type]
+        CustomerOrder(order_id=_Text("o"), variant="v", options=(), placed_s=0.0, due_s=1.0),
+        CustomerOrder(order_id="o", variant="v", options=(_Text("a"),), placed_s=0.0, due_s=1.0),
+        Ack(of_source="x", of_id=True),  # a bool in an int field
+    ],
+)
+def test_values_not_of_their_declared_type_are_written_as_before_and_not_canonical(msg: Message) -> None:
+    assert msg.encode() == _general(msg)
+    assert not canonical(msg)
+
+
+def test_a_canonical_message_is_handed_over_itself_on_the_local_bus() -> None:
+    from factory.network import LocalBus
+    from factory.sim import Simulation
+
+    sim = Simulation()
+    bus = LocalBus(sim)
+    got: list[Message] = []
+    bus.attach("a", lambda d: None)
+    bus.attach("b", lambda d: got.append(d.message))
+    exact = CustomerOrder(order_id="o", variant="v", options=("x",), placed_s=0.5, due_s=1.0)
+    loose = CustomerOrder(order_id="o", variant="v", options=("x",), placed_s=0, due_s=1.0)
+    bus.send("a", "b", exact)
+    bus.send("a", "b", loose)
+    sim.run(1.0)
+    assert got[0] is exact
+    assert got[1] == loose and got[1] is not loose and type(got[1].placed_s) is float  # decoded
