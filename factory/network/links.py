@@ -198,15 +198,16 @@ class SwitchedLink(Link):
         #: What reached the link while it was cut: (direction, transfer), in order.
         self.queued: deque[tuple[int, Transfer]] = deque()
         #: Per direction, the reservations of transfers that may not have reached it yet, in
-        #: the order they reach it: ((arrival s, key), busy_until before, transfer, hop).
+        #: the order they reach it: (arrival s, busy_until before, transfer, hop); among those
+        #: that reach it at the same instant, in the order of their keys (:meth:`Transfer.key`).
         self.ahead: tuple[list[_Ahead], list[_Ahead]] = ([], [])
 
     def _pending(self, d: int, now: float) -> list[_Ahead]:
         """The reservations of direction ``d`` not passed at ``now`` (those passed are forgotten)."""
         ahead = self.ahead[d]
-        if ahead and ahead[0][0][0] < now:
+        if ahead and ahead[0][0] < now:
             i = 1
-            while i < len(ahead) and ahead[i][0][0] < now:
+            while i < len(ahead) and ahead[i][0] < now:
                 i += 1
             del ahead[:i]
         return ahead
@@ -216,9 +217,15 @@ class SwitchedLink(Link):
         reaches it first (so hop by hop it would meet the same queue)."""
         if not self.up or not self.reserves:
             return None
-        ahead = self._pending(d, self.sim.now)
-        if ahead and (hop == 0 or ahead[-1][0] >= (arrival_s, *t.key(hop))):
-            return None
+        ahead = self.ahead[d]
+        if ahead:
+            ahead = self._pending(d, self.sim.env.now)
+            if ahead:
+                if hop == 0:
+                    return None
+                last = ahead[-1]
+                if last[0] > arrival_s or (last[0] == arrival_s and last[2].key(last[3]) >= t.key(hop)):
+                    return None
         busy = self.busy_until[d]
         return (arrival_s if arrival_s > busy else busy) + t.size_bytes * 8.0 / self.bandwidth_bps + self.latency_s
 
@@ -228,7 +235,7 @@ class SwitchedLink(Link):
         busy[d] = (arrival_s if arrival_s > before else before) + t.size_bytes * 8.0 / self.bandwidth_bps
         self.n_sent += 1
         if hop:
-            self.ahead[d].append(((arrival_s, *t.key(hop)), before, t, hop))
+            self.ahead[d].append((arrival_s, before, t, hop))
 
     def unreserve(self, t: Transfer, d: int, hop: int) -> None:
         ahead = self.ahead[d]
@@ -246,8 +253,9 @@ class SwitchedLink(Link):
         now = self.sim.now
         ahead = self._pending(d, now)
         if ahead:
-            mine = (now, *t.key(t.hop))
-            self.network.recall([e[2] for e in ahead if e[0] > mine][::-1], self)
+            mine = t.key(t.hop)
+            first = [e[2] for e in ahead if e[0] > now or (e[0] == now and e[2].key(e[3]) > mine)]
+            self.network.recall(first[::-1], self)
 
     def offer(self, t: Transfer, d: int) -> None:
         if not self.up:
@@ -282,12 +290,12 @@ class SwitchedLink(Link):
         super().cut()
         now = self.sim.now
         for d in (0, 1):
-            self.network.recall([e[2] for e in self._pending(d, now) if e[0][0] >= now][::-1], self)
+            self.network.recall([e[2] for e in self._pending(d, now) if e[0] >= now][::-1], self)
 
     def stats(self) -> dict[str, Any]:
         row = super().stats()
         now = self.sim.now  # reserved, not there yet: not sent yet
-        row["sent"] -= sum(1 for ahead in self.ahead for e in ahead if e[0][0] >= now)
+        row["sent"] -= sum(1 for ahead in self.ahead for e in ahead if e[0] >= now)
         return row
 
     def restore(self) -> None:
@@ -300,5 +308,5 @@ class SwitchedLink(Link):
                 self._send(d, t)
 
 
-#: A switched link's reservation: ((arrival s, key), busy_until before, transfer, hop).
-_Ahead = tuple[tuple[float, ...], float, Transfer, int]
+#: A switched link's reservation: (arrival s, busy_until before, transfer, hop).
+_Ahead = tuple[float, float, Transfer, int]

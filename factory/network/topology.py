@@ -209,13 +209,13 @@ class PlantNetwork:
         changes when it arrives, at least the last link's latency later."""
         t = Transfer(size_bytes, self._hops(src, dst), on_arrival, on_drop, on_last_hop=on_last_hop)
         t.serial = next(self._serial)
-        t.hop_done = lambda _: self.hop_done(t)
         if not t.hops:
             if on_last_hop is not None:
                 on_last_hop(self.sim.now)
             timer = self.sim.timeout(0.0)
             timer.callbacks.append(lambda _: on_arrival())
         elif on_last_hop is not None or len(t.hops) == 1 or not self._reserve(t):
+            t.hop_done = lambda _: self.hop_done(t)
             if self._due:
                 self._early(t, 0)
             link, d = t.hops[0]
@@ -225,7 +225,8 @@ class PlantNetwork:
     def _reserve(self, t: Transfer) -> bool:
         """Deliver ``t`` with one timer if every link of its route can hold it ahead
         (:meth:`Link.reservable`): the same times as hop by hop, one kernel event."""
-        now = self.sim.now
+        env = self.sim.env
+        now = env.now
         arrival = now
         arr = t.arrivals
         for hop, (link, d) in enumerate(t.hops):
@@ -247,7 +248,7 @@ class PlantNetwork:
         t.reserved = True
         self.n_reserved += 1
         epoch = t.epoch
-        timer = simpy.Timeout(self.sim.env, arrival - now)
+        timer = simpy.Timeout(env, arrival - now)
         timer.callbacks.append(lambda _: self._arrived(t, epoch))
         return True
 
@@ -325,6 +326,8 @@ class PlantNetwork:
         t.reserved = False
         t.epoch += 1
         self.n_recalled += 1
+        if t.hop_done is None:
+            t.hop_done = lambda _: self.hop_done(t)
         for k in range(len(hops) - 1, hop, -1):
             link, d = hops[k]
             link.unreserve(t, d, k)
