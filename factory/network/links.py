@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 
 import simpy
 
@@ -128,6 +128,32 @@ class Link:
         """Hold the link for ``t`` as :meth:`reservable` said (it just said a time)."""
         raise NotImplementedError
 
+    @classmethod
+    def reserve_route(cls, t: Transfer, now: float) -> float | None:
+        """Reserve every link of ``t``'s route (all of this kind) if each can hold it
+        (:meth:`reservable`, :meth:`reserve`): its arrival time, seconds, with
+        ``t.arrivals`` its arrival at each link; or None, nothing reserved (also when the
+        times could differ from hop by hop's in the last bit). A kind may override it with
+        a faster loop giving the same result."""
+        arr = t.arrivals
+        arrival = now
+        for hop, (link, d) in enumerate(t.hops):
+            arr.append(arrival)
+            across = link.reservable(t, d, hop, arrival)
+            if across is None:
+                arr.clear()
+                return None
+            arrival = across
+        # Hop by hop, a hop's timer fires at (offer time + (across - offer time)): that is
+        # ``across`` exactly when the subtraction is (Sterbenz: offer >= across / 2), and so
+        # is a recall's timer (now + (across - now)) after ``now``: only then the same times.
+        if not (arrival <= 2.0 * now):
+            arr.clear()
+            return None
+        for hop, (link, d) in enumerate(t.hops):
+            link.reserve(t, d, hop, arr[hop])
+        return arrival
+
     def unreserve(self, t: Transfer, d: int, hop: int) -> None:  # pragma: no cover - abstract
         """Drop the reservation of ``t`` at hop ``hop`` (it was recalled: it goes hop by hop)."""
         raise NotImplementedError
@@ -228,6 +254,42 @@ class SwitchedLink(Link):
                     return None
         busy = self.busy_until[d]
         return (arrival_s if arrival_s > busy else busy) + t.size_bytes * 8.0 / self.bandwidth_bps + self.latency_s
+
+    @classmethod
+    def reserve_route(cls, t: Transfer, now: float) -> float | None:
+        """:meth:`Link.reserve_route` in one loop per pass, with the arithmetic of :meth:`_send`."""
+        if not cls.reserves:
+            return None
+        arr = t.arrivals
+        arrival = now
+        bits = t.size_bytes * 8.0
+        hops = cast("list[tuple[SwitchedLink, int]]", t.hops)  # the network calls it when all are
+        for hop, (link, d) in enumerate(hops):
+            arr.append(arrival)
+            if link.ahead[d]:  # the general test, with what it holds
+                across = link.reservable(t, d, hop, arrival)
+                if across is None:
+                    arr.clear()
+                    return None
+                arrival = across
+                continue
+            if not link.up:
+                arr.clear()
+                return None
+            busy = link.busy_until[d]
+            arrival = (arrival if arrival > busy else busy) + bits / link.bandwidth_bps + link.latency_s
+        if not (arrival <= 2.0 * now):  # see Link.reserve_route
+            arr.clear()
+            return None
+        for hop, (link, d) in enumerate(hops):
+            a = arr[hop]
+            free = link.busy_until
+            before = free[d]
+            free[d] = (a if a > before else before) + bits / link.bandwidth_bps
+            link.n_sent += 1
+            if hop:
+                link.ahead[d].append((a, before, t, hop))
+        return arrival
 
     def reserve(self, t: Transfer, d: int, hop: int, arrival_s: float) -> None:
         busy = self.busy_until

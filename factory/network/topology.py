@@ -128,6 +128,8 @@ class PlantNetwork:
         self._hosts: dict[str, str] = {}
         self._routes: dict[tuple[str, str], list[tuple[Link, int]]] = {}
         self._serial = itertools.count()
+        #: Per route (the id of its cached hops): the kind of all its links, or Link (mixed).
+        self._kinds: dict[int, type[Link]] = {}
         #: Transfers delivered with one timer over reserved links, and those recalled.
         self.n_reserved = 0
         self.n_recalled = 0
@@ -162,6 +164,7 @@ class PlantNetwork:
             self._link(host, f"area/{area}", self.config.areas[area].lan, f"network/{_short(host)}-{area}")
         self._hosts[host] = area or BACKBONE
         self._routes.clear()
+        self._kinds.clear()
 
     def host_link(self, host: str) -> Link:
         """The link attaching ``host`` to its switch: the last hop of every message to it."""
@@ -227,24 +230,14 @@ class PlantNetwork:
         (:meth:`Link.reservable`): the same times as hop by hop, one kernel event."""
         env = self.sim.env
         now = env.now
-        arrival = now
-        arr = t.arrivals
-        for hop, (link, d) in enumerate(t.hops):
-            arr.append(arrival)
-            across = link.reservable(t, d, hop, arrival)
-            if across is None:
-                arr.clear()
-                return False
-            arrival = across
-        # Hop by hop, a hop's timer fires at (offer time + (across - offer time)): that is
-        # ``across`` exactly when the subtraction is (Sterbenz: offer >= across / 2), and so
-        # is a recall's timer (now + (across - now)) after ``now``: then the times are the same.
-        if not (arrival <= 2.0 * now):
-            arr.clear()
+        kind = self._kinds.get(id(t.hops))
+        if kind is None:
+            kinds = {type(link) for link, _ in t.hops}
+            kind = self._kinds[id(t.hops)] = kinds.pop() if len(kinds) == 1 else Link
+        arrival = kind.reserve_route(t, now)
+        if arrival is None:
             return False
-        arr.append(arrival)
-        for hop, (link, d) in enumerate(t.hops):
-            link.reserve(t, d, hop, arr[hop])
+        t.arrivals.append(arrival)
         t.reserved = True
         self.n_reserved += 1
         epoch = t.epoch
