@@ -63,10 +63,7 @@ def test_the_bandit_line_with_two_agent_processes_has_the_single_process_digest(
     remote = sorted(n for names in AGENTS.values() for n in names)
     assert sorted(n for n, k in kinds.items() if k == "RemoteComputer") == remote
     assert res.digest() == local.digest()
-    # a message to a controller an agent runs is announced when it starts its last hop, so
-    # it goes hop by hop (one kernel event per hop) where the local run delivers it with one
-    # timer (network/links.py): the same times (the messages below), more kernel events
-    assert res.events_processed > local.events_processed
+    assert res.events_processed == local.events_processed
     cols = ["seq", "source", "dest", "type", "sent_s", "delivered_s", "status"]
     assert res.messages[cols].equals(local.messages[cols])
     # what the agents' controllers counted is what the single-process controllers counted
