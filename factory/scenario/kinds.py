@@ -23,7 +23,7 @@ from ..cells.special import asrs, drilling, pretest
 from ..cells.stations import assembly, buffer, conveyor, machine, manual, sink, source, vision
 from ..cim import area, cell, computers, host, mes, plant
 from ..cim import stations as cim_stations
-from ..network import topology
+from ..network import links, topology
 from ..urpp import faults as urpp_faults
 from ..urpp import nodes, voting
 
@@ -55,6 +55,7 @@ MODULES = (
     mes,
     plant,
     cim_stations,
+    links,
     topology,
     urpp_faults,
     nodes,
