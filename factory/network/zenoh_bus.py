@@ -80,10 +80,10 @@ __all__ = [
     "ZenohBus",
     "ZenohOptions",
     "ZenohTransport",
-    "attachment",
-    "attachment_key",
     "client_config",
+    "frame",
     "private_endpoint",
+    "unframe",
 ]
 
 log = logging.getLogger(__name__)
@@ -98,29 +98,51 @@ _SPIN_S = 0.002  # wall seconds to poll for a message not received yet before sl
 _FIFO = 1 << 20  # messages a session's queue holds (more than ever are in flight at once)
 _counter = itertools.count()
 _SEP = "\x1f"  # between the fields of an attachment (never in a path, a type or a number)
+_REC = b"\x1e"  # between the messages of a batch (never in canonical JSON, which escapes control characters)
 
 
-def attachment(header: Header) -> bytes:
-    """The attachment of a message: its header's fields as text separated by ``\x1f``.
+def frame(keys: list[str], payloads: list[bytes]) -> list[tuple[bytes, str]]:
+    r"""The zenoh puts (payload, attachment) that carry ``payloads``: one for all of them.
 
-    >>> h = Header("cells/R01", "areas/a1", 7, 7, 0, "unit-done", 12.5, "")
-    >>> attachment(h)
-    b'cells/R01\\x1f7\\x1f7\\x1f0\\x1fareas/a1\\x1funit-done\\x1f12.5'
-    >>> attachment_key(attachment(h))
-    ('cells/R01', 7)
+    ``keys[i]`` is ``"<source path>\x1f<sequence>"`` of ``payloads[i]``. The payload of the
+    put is the messages' bytes separated by ``\x1e`` (canonical JSON never holds a control
+    character); its attachment, the keys separated by ``\x1f``. Bytes that hold a
+    ``\x1e`` (not canonical JSON) go one message per put.
+
+    >>> frame(["cells/R01\x1f7", "cells/R02\x1f0"], [b'{"a":1}', b'{"b":2}'])
+    [(b'{"a":1}\x1e{"b":2}', 'cells/R01\x1f7\x1fcells/R02\x1f0')]
+    >>> unframe(b'{"a":1}\x1e{"b":2}', b'cells/R01\x1f7\x1fcells/R02\x1f0')
+    [(('cells/R01', 7), b'{"a":1}'), (('cells/R02', 0), b'{"b":2}')]
+    >>> len(frame(["s\x1f0", "s\x1f1"], [b"x\x1ey", b"z"]))
+    2
     """
-    return (
-        f"{header.source}{_SEP}{header.seq}{_SEP}{header.msg_id}{_SEP}{header.attempt}{_SEP}"
-        f"{header.dest}{_SEP}{header.type}{_SEP}{header.sent_s!r}"
-    ).encode()
+    body = _REC.join(payloads)
+    if body.count(_REC) == len(payloads) - 1:
+        return [(body, _SEP.join(keys))]
+    return [(payload, key) for key, payload in zip(keys, payloads, strict=True)]
 
 
-def attachment_key(data: bytes) -> tuple[str, int]:
-    """(source path, sequence) of an attachment made by :func:`attachment`; ``ValueError`` if it is not one."""
-    parts = data.split(b"\x1f", 2)
-    if len(parts) != 3:
-        raise ValueError("not an attachment of the zenoh bus")
-    return parts[0].decode(), int(parts[1])
+def unframe(payload: bytes, attachment: bytes) -> list[tuple[tuple[str, int], bytes]]:
+    """((source path, sequence), bytes) of each message of a put made by :func:`frame`;
+    ``ValueError`` if it is not one."""
+    fields = attachment.decode().split(_SEP)
+    n = len(fields) // 2
+    bodies = payload.split(_REC) if n > 1 else [payload]
+    if len(fields) != 2 * len(bodies):
+        raise ValueError("not a batch of the zenoh bus")
+    return list(zip(zip(fields[0::2], map(int, fields[1::2]), strict=True), bodies, strict=True))
+
+
+class _Outbox:
+    """The messages from one area to another sent since the last flush, and the publisher
+    that puts them."""
+
+    __slots__ = ("keys", "payloads", "pub")
+
+    def __init__(self, pub: Any) -> None:
+        self.pub = pub
+        self.keys: list[str] = []
+        self.payloads: list[bytes] = []
 
 
 def private_endpoint() -> str:
@@ -195,6 +217,11 @@ def _base_config(mode: str, config_file: str | None = None) -> Any:
         # with scouting off there is nobody to wait for: a router would otherwise wait 0.5 s in open
         conf.insert_json5("scouting/delay", "0")
     conf.insert_json5("open/return_conditions/declares", "false")
+    if not config_file:
+        # a put is written to the socket at once by the thread that puts, and read by one task on
+        # the other side: no transmit queue and thread between (priorities need QoS, unused here)
+        conf.insert_json5("transport/unicast/lowlatency", "true")
+        conf.insert_json5("transport/unicast/qos/enabled", "false")
     return conf
 
 
@@ -234,8 +261,11 @@ class ZenohBus(Bus):
         self._area_of: dict[str, str] = {}
         self._sessions: dict[str, Any] = {}
         self._subscribers: list[Any] = []
-        self._fifos: dict[str, Any] = {}  # by area
-        self._publishers: dict[tuple[str, str, str], Any] = {}
+        self._outboxes: dict[tuple[str, str], _Outbox] = {}  # by (sending area, receiving area)
+        self._routes: dict[tuple[str, str], _Outbox] = {}  # by (sender path, receiver path)
+        self._due: list[_Outbox] = []  # outboxes holding messages not put yet
+        self.n_puts = 0
+        self.wait_s = 0.0
         self._closed = False
         hub_conf = _base_config("router", self.options.config_file)
         hub_conf.insert_json5("listen/endpoints", json.dumps([self._endpoint]))
@@ -243,14 +273,12 @@ class ZenohBus(Bus):
         try:
             areas = [*sorted(network.config.areas), BACKBONE]
             for area in areas:
-                session = zenoh.open(client_config(self._endpoint))
-                self._sessions[area] = session
-                key = f"factory/{run}/{area}/**"
-                # samples wait in zenoh's own queue until the simulation takes them (no Python
-                # callback per message competing with the simulation for the interpreter)
-                sub = session.declare_subscriber(key, zenoh.handlers.FifoChannel(_FIFO))
-                self._subscribers.append(sub)
-                self._fifos[area] = sub
+                self._sessions[area] = zenoh.open(client_config(self._endpoint))
+            # the hub receives every batch (one socket between the sending session and the
+            # receiving one); batches wait in zenoh's own queue until the simulation takes them
+            # (no Python callback per message competing with the simulation for the interpreter)
+            self._queue = self.hub.declare_subscriber(f"factory/{run}/*/from/*", zenoh.handlers.FifoChannel(_FIFO))
+            self._subscribers.append(self._queue)
             self._telemetry = self.hub.declare_publisher(TELEMETRY_KEY.format(run=run), congestion_control=self._drop)
             # whether a watcher is subscribed: kept by zenoh's matching listener (not asked per delivery)
             self._watched = False
@@ -267,29 +295,35 @@ class ZenohBus(Bus):
     def _matching(self, status: Any) -> None:
         self._watched = bool(status.matching)
 
+    # -- receiving (on the simulation's thread) ------------------------------
     def _received(self, sample: Any) -> None:
+        """Take the messages of one batch that came out of zenoh into the inbox."""
         att = sample.attachment
         if att is None:
             return
         try:
-            key = attachment_key(att.to_bytes())
+            items = unframe(sample.payload.to_bytes(), att.to_bytes())
         except (ValueError, UnicodeDecodeError):
-            log.warning("zenoh: a message without a valid attachment on %s was ignored", sample.key_expr)
+            log.warning("zenoh: a batch without a valid attachment on %s was ignored", sample.key_expr)
             return
-        if key in self._dropped:
-            self._dropped.discard(key)
-            return
-        self._inbox[key] = sample.payload.to_bytes()
+        self._inbox.update(items)
+        if self._dropped:
+            self._forget_dropped()
 
-    def _drain(self, area: str | None = None) -> None:
-        """Take every message the session of ``area`` (default: every session) has received so far into
-        the inbox."""
-        take = self._received
-        for fifo in self._fifos.values() if area is None else (self._fifos[area],):
-            sample = fifo.try_recv()
-            while sample is not None:
-                take(sample)
-                sample = fifo.try_recv()
+    def _forget_dropped(self) -> None:
+        """Messages the simulated network dropped, now received: nobody will take them."""
+        inbox, dropped = self._inbox, self._dropped
+        for key in [k for k in dropped if k in inbox]:
+            del inbox[key]
+            dropped.discard(key)
+
+    def _drain(self) -> None:
+        """Take every batch the hub has received so far into the inbox."""
+        take, poll = self._received, self._queue.try_recv
+        sample = poll()
+        while sample is not None:
+            take(sample)
+            sample = poll()
 
     def take_injections(self, offer: Callable[[bytes], object]) -> None:
         """Hand the bytes of each injection that arrives to ``offer`` (the fault framework's);
@@ -327,14 +361,24 @@ class ZenohBus(Bus):
         name = header.dest.rsplit("/", 1)[-1]
         return f"factory/{self.run}/{self.area(header.dest)}/{name}/{header.type}"
 
+    def _route(self, header: Header) -> _Outbox:
+        areas = (self.area(header.source), self.area(header.dest))
+        out = self._outboxes.get(areas)
+        if out is None:  # one publisher per (sending area, receiving area): declared once, reused
+            key = f"factory/{self.run}/{areas[1]}/from/{areas[0]}"
+            pub = self._sessions[areas[0]].declare_publisher(key, congestion_control=self._block)
+            out = self._outboxes[areas] = _Outbox(pub)
+        self._routes[header.source, header.dest] = out
+        return out
+
     def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
-        route = (header.source, header.dest, header.type)
-        pub = self._publishers.get(route)
-        if pub is None:  # one publisher per (sender, receiver, type): declared once, reused
-            session = self._sessions[self.area(header.source)]
-            pub = session.declare_publisher(self.zenoh_key(header), congestion_control=self._block)
-            self._publishers[route] = pub
-        pub.put(payload, attachment=attachment(header))
+        out = self._routes.get((header.source, header.dest))
+        if out is None:
+            out = self._route(header)
+        if not out.payloads:
+            self._due.append(out)
+        out.keys.append(f"{header.source}{_SEP}{header.seq}")
+        out.payloads.append(payload)
         self.n_published += 1
         self.network.transmit(
             self.hosts[header.source],
@@ -345,8 +389,26 @@ class ZenohBus(Bus):
             self.announcer(header, payload),
         )
 
+    def _flush(self) -> None:
+        """Put what was sent since the last flush: one zenoh put per (sending area, receiving area)."""
+        due = self._due
+        if not due:
+            return
+        for out in due:
+            for payload, att in frame(out.keys, out.payloads):
+                out.pub.put(payload, attachment=att)
+                self.n_puts += 1
+            out.keys.clear()
+            out.payloads.clear()
+        due.clear()
+
+    def admitted(self) -> None:
+        """What the handlers sent in this admission step goes now, in one put per route."""
+        self._flush()
+
     def _lost(self, header: Header, record: MessageRecord, link: str) -> None:
         key = (header.source, header.seq)
+        self._flush()
         self._drain()
         if self._inbox.pop(key, None) is None:
             self._dropped.add(key)
@@ -359,22 +421,26 @@ class ZenohBus(Bus):
         data = inbox.pop(key, None)
         if data is not None:
             return data
-        area = self.area(header.dest)  # the session that receives it
-        self._drain(area)
+        self._flush()  # it may be in a batch not put yet
+        self._drain()
         data = inbox.pop(key, None)
         if data is not None:
             return data
         self.n_waits += 1
         now = time.monotonic()
+        t_wait = now
         deadline = now + self.options.wait_s
         spin_until = now + _SPIN_S  # zenoh's threads deliver on the other core meanwhile
         pause = 0.0
         while True:
             if pause:
                 time.sleep(pause)
-            self._drain(area)
+            else:  # zenoh's task may be waiting for this core
+                os.sched_yield()
+            self._drain()
             data = inbox.pop(key, None)
             if data is not None:
+                self.wait_s += time.monotonic() - t_wait
                 return data
             now = time.monotonic()
             if now > deadline:
@@ -419,7 +485,7 @@ class ZenohBus(Bus):
         if self._closed:
             return
         self._closed = True
-        for sub in [*self._publishers.values(), *self._subscribers]:
+        for sub in [*(o.pub for o in self._outboxes.values()), *self._subscribers]:
             try:
                 sub.undeclare()
             except Exception:  # pragma: no cover - closing anyway

@@ -18,7 +18,8 @@ import pytest
 
 import factory
 from factory.faults.live import LiveFaultOptions
-from factory.network.zenoh_bus import ZenohBus, ZenohTransport, private_endpoint
+from factory.network.messages import CustomerOrder, decode
+from factory.network.zenoh_bus import ZenohBus, ZenohTransport, frame, private_endpoint, unframe
 from factory.network.zenoh_tools import inject, watch
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,9 +31,13 @@ FLEX = ROOT / "scenarios" / "flexible_cell.toml"
 @pytest.mark.parametrize(("scenario", "until"), [(FLEX, "8h"), (BANDIT, "2h")])
 def test_a_zenoh_run_has_the_digest_of_the_local_run(scenario: Path, until: str) -> None:
     local = factory.run(scenario, until=until, events="none")
-    over = factory.run(scenario, until=until, events="none", bus="zenoh")
+    buses: list[Any] = []
+    over = factory.run(scenario, until=until, events="none", bus="zenoh", on_model=lambda m: buses.append(m.bus))
     assert over.digest() == local.digest()
     assert over.kpis["messages_sent"] == local.kpis["messages_sent"] > 100
+    # every message went over zenoh, some puts carrying several (the batches of an admission step)
+    bus = buses[0]
+    assert bus.n_published >= over.kpis["messages_sent"] and bus.n_puts < bus.n_published
     pd_cols = ["seq", "source", "dest", "type", "sent_s", "delivered_s", "status"]
     assert over.messages[pd_cols].equals(local.messages[pd_cols])
 
@@ -43,6 +48,26 @@ def test_receivers_are_fed_only_by_what_zenoh_delivers(monkeypatch: pytest.Monke
     monkeypatch.setattr(ZenohBus, "_received", lambda self, sample: None)
     with pytest.raises(RuntimeError, match=r"did not arrive within 0\.5 s"):
         factory.run(FLEX, until="1h", warmup="0s", bus=ZenohTransport(wait_s=0.5))
+
+
+def test_a_batch_unframes_into_the_messages_it_was_framed_from() -> None:
+    keys = [f"cells/R{i:02d}\x1f{i * 7}" for i in range(5)]
+    payloads = [b'{"body":{"x":"a\\u001eb"},"type":"t","v":1}', b"{}", b'{"a":[1,2]}', b'"\xc3\xa9"', b"[]"]
+    puts = frame(keys, payloads)
+    assert len(puts) == 1  # one put for the five
+    got = unframe(puts[0][0], puts[0][1].encode())
+    assert got == [((f"cells/R{i:02d}", i * 7), payloads[i]) for i in range(5)]
+    # bytes that hold the separator (not canonical JSON) go one message per put, unchanged
+    odd = [b"x\x1ey", b"z"]
+    puts = frame(keys[:2], odd)
+    assert [unframe(p, a.encode()) for p, a in puts] == [[(("cells/R00", 0), odd[0])], [(("cells/R01", 7), odd[1])]]
+    with pytest.raises(ValueError):
+        unframe(b"a\x1eb\x1ec", b"s\x1f1\x1fs\x1f2")  # three messages, two keys
+    with pytest.raises(ValueError):
+        unframe(b"a", b"s\x1fone")
+    # canonical JSON escapes control characters: a message's bytes never hold the separator
+    order = CustomerOrder(order_id="O\x1e1", variant="v\x1f", options=(), placed_s=0.0, due_s=1.0)
+    assert b"\x1e" not in order.encode() and decode(order.encode()) == order
 
 
 @pytest.mark.timeout(120)
