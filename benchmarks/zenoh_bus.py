@@ -3,10 +3,13 @@
 ``factory.run(scenarios/bandit.toml, seed=1, until="8h", events="none")`` with
 ``bus="local"`` (the simulated plant network only) and ``bus="zenoh"`` (the same
 timing, every message's bytes published over zenoh between client sessions of
-the areas through a hub on a private unix socket, admitted only once received),
+the areas to the hub on a private unix socket, admitted only once received),
 taking turns. Prints the wall times (best of ``--reps``), the ratio zenoh /
-local (target <= 2.0), the messages moved, how often the simulation had to wait
-for zenoh, and checks that both runs have the same digest.
+local (target <= 1.2), the same ratio of the main thread's CPU time (less
+sensitive to other work on the machine, but it counts the polling while waiting),
+the messages moved and the zenoh puts that carried them, how often and how long
+(wall seconds) the simulation had to wait for zenoh, and checks that both runs
+have the same digest.
 
 Run from the repository root::
 
@@ -38,24 +41,37 @@ def main(argv: list[str] | None = None) -> int:
     scn = factory.load_scenario(ROOT / "scenarios" / "bandit.toml")
     times: dict[str, list[float]] = {"local": [], "zenoh": []}
     digests: dict[str, str] = {}
-    waits: list[int] = []
+    cpu: dict[str, list[float]] = {"local": [], "zenoh": []}
+    waits: list[tuple[int, float, int, int]] = []
 
     def keep(model: Any) -> None:
         keep.bus = model.bus  # type: ignore[attr-defined]
 
     for rep in range(args.reps):
         for bus in ("local", "zenoh") if rep % 2 == 0 else ("zenoh", "local"):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = factory.run(scn, seed=1, until=args.until, events="none", bus=bus, on_model=keep)
             times[bus].append(time.perf_counter() - t0)
+            cpu[bus].append(time.thread_time() - c0)
             digests[bus] = res.digest()
+            note = ""
             if bus == "zenoh":
-                waits.append(keep.bus.n_waits)  # type: ignore[attr-defined]
-            print(f"rep {rep + 1}: {bus:5s} {times[bus][-1]:6.2f} s")
+                zb = keep.bus  # type: ignore[attr-defined]
+                waits.append((zb.n_waits, zb.wait_s, zb.n_published, zb.n_puts))
+                note = f"  ({zb.n_waits:,} waits, {zb.wait_s:.2f} s)"
+            print(f"rep {rep + 1}: {bus:5s} {times[bus][-1]:6.2f} s (cpu {cpu[bus][-1]:6.2f} s){note}")
     assert digests["local"] == digests["zenoh"], "zenoh and local digests differ"
     local, zen = min(times["local"]), min(times["zenoh"])
     print(f"\nBandit {args.until}: local {local:.2f} s, zenoh {zen:.2f} s, ratio zenoh/local {zen / local:.2f}")
-    print(f"  messages {res.kpis['messages_sent']:,} in the window; waits for zenoh per run {min(waits):,}")
+    print(
+        f"  main-thread cpu: local {min(cpu['local']):.2f} s, zenoh {min(cpu['zenoh']):.2f} s, ratio"
+        f" {min(cpu['zenoh']) / min(cpu['local']):.2f}"
+    )
+    n_waits, wait_s, published, puts = min(waits)
+    print(
+        f"  messages {res.kpis['messages_sent']:,} in the window, {published:,} over zenoh in {puts:,} puts;"
+        f" waits for zenoh per run {n_waits:,} ({wait_s:.2f} s; fewest of {len(waits)})"
+    )
     print(f"  digests equal: {digests['zenoh'][:16]}")
     return 0
 
