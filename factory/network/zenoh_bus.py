@@ -261,8 +261,8 @@ class ZenohBus(Bus):
         self._area_of: dict[str, str] = {}
         self._sessions: dict[str, Any] = {}
         self._subscribers: list[Any] = []
-        self._outboxes: dict[tuple[str, str], _Outbox] = {}  # by (sending area, receiving area)
-        self._routes: dict[tuple[str, str], _Outbox] = {}  # by (sender path, receiver path)
+        self._outboxes: dict[str, _Outbox] = {}  # by sending area
+        self._out_of: dict[str, _Outbox] = {}  # by sender path
         self._due: list[_Outbox] = []  # outboxes holding messages not put yet
         self.n_puts = 0
         self.wait_s = 0.0
@@ -277,7 +277,7 @@ class ZenohBus(Bus):
             # the hub receives every batch (one socket between the sending session and the
             # receiving one); batches wait in zenoh's own queue until the simulation takes them
             # (no Python callback per message competing with the simulation for the interpreter)
-            self._queue = self.hub.declare_subscriber(f"factory/{run}/*/from/*", zenoh.handlers.FifoChannel(_FIFO))
+            self._queue = self.hub.declare_subscriber(f"factory/{run}/from/*", zenoh.handlers.FifoChannel(_FIFO))
             self._subscribers.append(self._queue)
             self._telemetry = self.hub.declare_publisher(TELEMETRY_KEY.format(run=run), congestion_control=self._drop)
             # whether a watcher is subscribed: kept by zenoh's matching listener (not asked per delivery)
@@ -361,20 +361,20 @@ class ZenohBus(Bus):
         name = header.dest.rsplit("/", 1)[-1]
         return f"factory/{self.run}/{self.area(header.dest)}/{name}/{header.type}"
 
-    def _route(self, header: Header) -> _Outbox:
-        areas = (self.area(header.source), self.area(header.dest))
-        out = self._outboxes.get(areas)
-        if out is None:  # one publisher per (sending area, receiving area): declared once, reused
-            key = f"factory/{self.run}/{areas[1]}/from/{areas[0]}"
-            pub = self._sessions[areas[0]].declare_publisher(key, congestion_control=self._block)
-            out = self._outboxes[areas] = _Outbox(pub)
-        self._routes[header.source, header.dest] = out
+    def _outbox(self, source: str) -> _Outbox:
+        area = self.area(source)
+        out = self._outboxes.get(area)
+        if out is None:  # one publisher per sending area: declared once, reused
+            key = f"factory/{self.run}/from/{area}"
+            pub = self._sessions[area].declare_publisher(key, congestion_control=self._block)
+            out = self._outboxes[area] = _Outbox(pub)
+        self._out_of[source] = out
         return out
 
     def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
-        out = self._routes.get((header.source, header.dest))
+        out = self._out_of.get(header.source)
         if out is None:
-            out = self._route(header)
+            out = self._outbox(header.source)
         if not out.payloads:
             self._due.append(out)
         out.keys.append(f"{header.source}{_SEP}{header.seq}")
@@ -390,7 +390,7 @@ class ZenohBus(Bus):
         )
 
     def _flush(self) -> None:
-        """Put what was sent since the last flush: one zenoh put per (sending area, receiving area)."""
+        """Put what was sent since the last flush: one zenoh put per sending area."""
         due = self._due
         if not due:
             return
@@ -403,7 +403,7 @@ class ZenohBus(Bus):
         due.clear()
 
     def admitted(self) -> None:
-        """What the handlers sent in this admission step goes now, in one put per route."""
+        """What the handlers sent in this admission step goes now, in one put per sending area."""
         self._flush()
 
     def _lost(self, header: Header, record: MessageRecord, link: str) -> None:
