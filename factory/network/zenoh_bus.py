@@ -6,23 +6,27 @@ arrives (latency, bandwidth, cut links, drops: the same model as
 
 * one **hub** session (a zenoh router) listens on a private endpoint, and every
   area of the plant network (and the backbone) has its own **client** session
-  connected to it; a controller publishes with the session of its area and
-  receives with the session of its area, so every message crosses two sessions
-  and the hub;
-* a message is published when it is sent, on the key
-  ``factory/<run>/<area>/<receiver>/<message type>``, its payload in the message
-  schema's canonical JSON, its attachment the UTF-8 text ``source path, sequence,
-  message id, attempt, receiver path, type, send time (s, repr)`` separated by
-  ``\x1f`` (the ASCII unit separator; cheaper to make and read than JSON: see
-  :func:`attachment` and :func:`attachment_key`);
-* what arrives waits in the receiving session's zenoh queue (a FIFO channel: no
-  Python callback per message competing with the simulation for the
-  interpreter); when the simulated network says the message has arrived, the
-  bus's admission step drains the receiving area's queue into an inbox and takes it from there —
-  waiting (in wall-clock time: polling for ``_SPIN_S``, then sleeping between
-  polls) only if zenoh has not delivered it yet — and decodes what came over
-  zenoh. Simulated time never passes a delivery that has not been received.
-  Receivers are fed only from the inbox.
+  connected to it; a controller publishes with the session of its area and the
+  hub receives, so every message leaves one session, crosses a socket and comes
+  out of another;
+* what a sending area's controllers send in one admission step (the handlers'
+  answers) waits in the area's outbox and goes at the end of the step in **one
+  put** on ``factory/<run>/from/<area>`` (:func:`frame`): its payload the
+  messages' canonical JSON separated by ``\x1e`` (canonical JSON escapes every
+  control character), its attachment the UTF-8 text ``source path, sequence`` of
+  each message separated by ``\x1f``. The outboxes are also put before a receive
+  that does not find its message (it may be in one) and when a message is lost;
+* the sessions use zenoh's low-latency transport: a put is written to the socket
+  by the thread that puts and read by one task on the other side;
+* what arrives waits in the hub's zenoh queue (a FIFO channel: no Python
+  callback per message competing with the simulation for the interpreter); when
+  the simulated network says a message has arrived, the bus's admission step
+  takes it from the inbox, draining the queue into the inbox first if it is not
+  there (:func:`unframe`: one split per batch) — and, if zenoh has not delivered
+  it yet, waits in wall-clock time (polling and yielding the core for
+  ``_SPIN_S``, then sleeping between polls) — and decodes what came over zenoh.
+  Simulated time never passes a delivery that has not been received. Receivers
+  are fed only from the inbox.
 
 Everything the simulation does is decided by simulated time and the (source,
 sequence) order of the admission step, so a zenoh run has the same digest as the
