@@ -77,6 +77,7 @@ from .agent_channel import AgentHub
 from .bus import Bus, Header, MessageRecord
 from .topology import BACKBONE, PlantNetwork
 from .transport import AgentRequest, Transport, TransportError, TransportOptions, register_transport
+from .zenoh_frames import SEP, frame, unframe
 
 __all__ = [
     "INJECT_KEY",
@@ -101,40 +102,6 @@ _UNIX_PATH_MAX = 107  # sun_path holds 108 bytes with the terminating NUL
 _SPIN_S = 0.002  # wall seconds to poll for a message not received yet before sleeping between polls
 _FIFO = 1 << 20  # messages a session's queue holds (more than ever are in flight at once)
 _counter = itertools.count()
-_SEP = "\x1f"  # between the fields of an attachment (never in a path, a type or a number)
-_REC = b"\x1e"  # between the messages of a batch (never in canonical JSON, which escapes control characters)
-
-
-def frame(keys: list[str], payloads: list[bytes]) -> list[tuple[bytes, str]]:
-    r"""The zenoh puts (payload, attachment) that carry ``payloads``: one for all of them.
-
-    ``keys[i]`` is ``"<source path>\x1f<sequence>"`` of ``payloads[i]``. The payload of the
-    put is the messages' bytes separated by ``\x1e`` (canonical JSON never holds a control
-    character); its attachment, the keys separated by ``\x1f``. Bytes that hold a
-    ``\x1e`` (not canonical JSON) go one message per put.
-
-    >>> frame(["cells/R01\x1f7", "cells/R02\x1f0"], [b'{"a":1}', b'{"b":2}'])
-    [(b'{"a":1}\x1e{"b":2}', 'cells/R01\x1f7\x1fcells/R02\x1f0')]
-    >>> unframe(b'{"a":1}\x1e{"b":2}', b'cells/R01\x1f7\x1fcells/R02\x1f0')
-    [(('cells/R01', 7), b'{"a":1}'), (('cells/R02', 0), b'{"b":2}')]
-    >>> len(frame(["s\x1f0", "s\x1f1"], [b"x\x1ey", b"z"]))
-    2
-    """
-    body = _REC.join(payloads)
-    if body.count(_REC) == len(payloads) - 1:
-        return [(body, _SEP.join(keys))]
-    return [(payload, key) for key, payload in zip(keys, payloads, strict=True)]
-
-
-def unframe(payload: bytes, attachment: bytes) -> list[tuple[tuple[str, int], bytes]]:
-    """((source path, sequence), bytes) of each message of a put made by :func:`frame`;
-    ``ValueError`` if it is not one."""
-    fields = attachment.decode().split(_SEP)
-    n = len(fields) // 2
-    bodies = payload.split(_REC) if n > 1 else [payload]
-    if len(fields) != 2 * len(bodies):
-        raise ValueError("not a batch of the zenoh bus")
-    return list(zip(zip(fields[0::2], map(int, fields[1::2]), strict=True), bodies, strict=True))
 
 
 class _Outbox:
@@ -381,7 +348,7 @@ class ZenohBus(Bus):
             out = self._outbox(header.source)
         if not out.payloads:
             self._due.append(out)
-        out.keys.append(f"{header.source}{_SEP}{header.seq}")
+        out.keys.append(f"{header.source}{SEP}{header.seq}")
         out.payloads.append(payload)
         self.n_published += 1
         self.network.transmit(
