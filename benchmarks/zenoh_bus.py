@@ -57,8 +57,8 @@ def main(argv: list[str] | None = None) -> int:
             note = ""
             if bus == "zenoh":
                 zb = keep.bus  # type: ignore[attr-defined]
-                waits.append((zb.n_waits, zb.wait_s, zb.n_published, zb.n_puts))
-                note = f"  ({zb.n_waits:,} waits, {zb.wait_s:.2f} s)"
+                waits.append((zb.n_waits, zb.waited_s, zb.n_published, zb.n_puts))
+                note = f"  ({zb.n_waits:,} waits, {zb.waited_s:.2f} s)"
             print(f"rep {rep + 1}: {bus:5s} {times[bus][-1]:6.2f} s (cpu {cpu[bus][-1]:6.2f} s){note}")
     assert digests["local"] == digests["zenoh"], "zenoh and local digests differ"
     local, zen = min(times["local"]), min(times["zenoh"])

@@ -236,7 +236,7 @@ class ZenohBus(Bus):
         self._out_of: dict[str, _Outbox] = {}  # by sender path
         self._due: list[_Outbox] = []  # outboxes holding messages not put yet
         self.n_puts = 0
-        self.wait_s = 0.0
+        self.waited_s = 0.0  # wall seconds spent waiting for zenoh
         self._closed = False
         hub_conf = _base_config("router", self.options.config_file)
         hub_conf.insert_json5("listen/endpoints", json.dumps([self._endpoint]))
@@ -411,7 +411,7 @@ class ZenohBus(Bus):
             self._drain()
             data = inbox.pop(key, None)
             if data is not None:
-                self.wait_s += time.monotonic() - t_wait
+                self.waited_s += time.monotonic() - t_wait
                 return data
             now = time.monotonic()
             if now > deadline:
