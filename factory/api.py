@@ -50,9 +50,9 @@ from .network.topology import PlantNetwork
 from .network.transport import TRANSPORTS, Transport, TransportError, transport_of
 from .provenance import versions
 from .reports.economics import economics_kpis as _economics_kpis
-from .reports.kpis import MESSAGE_COLUMNS, down_minutes, message_summary, station_table
+from .reports.kpis import down_minutes, station_table
 from .reports.orders import order_backlog
-from .reports.results import RunTables, live_kpis, run_kpis
+from .reports.results import RunTables, live_kpis, read_line_rows, read_message_window, run_kpis
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
 from .scenario.check import check_faults
@@ -63,9 +63,10 @@ from .scenario.loader import load
 from .scenario.schema import Scenario
 from .scenario.translate import problem_error
 from .scenario.urpp import URPP_COLUMNS
-from .sim.recorder import EVENT_LEVELS
+from .sim.recorder import EVENT_LEVELS, RecordSinks
 from .sim.simulation import Simulation
 from .sim.timeparse import parse_duration
+from .store import STREAMED_FILES, TABLE_DTYPES, ParquetSink, RunFolder, StateRowSink, concat_parquet
 
 __all__ = ["BUSES", "RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
 
@@ -73,6 +74,9 @@ __all__ = ["BUSES", "RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "
 RESULTS_SCHEMA_VERSION = 2
 
 EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
+
+#: The parts of timeseries.parquet while the run goes (interval rows, state rows).
+_SERIES_PART, _STATES_PART = "timeseries-intervals.part.parquet", "timeseries-states.part.parquet"
 
 #: The transports ``run`` knows, by name (``bus="local"``): :data:`factory.network.TRANSPORTS`.
 BUSES = TRANSPORTS
@@ -100,7 +104,15 @@ def _json_safe(value: Any) -> Any:
 
 @dataclass
 class RunResult:
-    """The results of one run (see docs/results.md for every field and file)."""
+    """The results of one run (see docs/results.md for every field and file).
+
+    The large tables — :attr:`parts`, :attr:`events`, :attr:`components`, :attr:`messages`
+    and :attr:`timeseries` — were streamed to Parquet files while the run went; each is
+    read (and kept) the first time it is asked for. The files are in a temporary folder
+    until :meth:`save` (then in the results folder), which lives until :meth:`close`, the
+    end of a ``with`` block (``with factory.run(...) as res:``) or the result's garbage
+    collection; a table not yet read cannot be read afterwards.
+    """
 
     scenario: str
     scenario_path: str
@@ -110,15 +122,10 @@ class RunResult:
     warmup_s: float
     kpis: dict[str, Any]
     stations: pd.DataFrame
-    events: pd.DataFrame
-    parts: pd.DataFrame
-    timeseries: pd.DataFrame
     events_processed: int
     events_logged: int
     wall_s: float
     event_level: str
-    messages: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(MESSAGE_COLUMNS)))
-    components: pd.DataFrame = field(default_factory=pd.DataFrame)
     orders: pd.DataFrame = field(default_factory=pd.DataFrame)
     capacity: pd.DataFrame = field(default_factory=pd.DataFrame)
     model: dict[str, Any] = field(default_factory=dict)
@@ -131,13 +138,93 @@ class RunResult:
     economics: dict[str, Any] | None = None
     live: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    #: Per message type, over the window: summary.json ``messages_by_type`` (``message_summary``).
+    messages_by_type: pd.DataFrame = field(default_factory=pd.DataFrame)
     _digest: str = ""
+    _folder: RunFolder | None = field(default=None, repr=False)
+    _tables: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         # the run's MES database is a temporary file until save() puts it into a results
         # folder; a result never saved takes it with it when it is garbage collected
         if self.mes_path is not None and Path(self.mes_path).parent == Path(tempfile.gettempdir()):
             weakref.finalize(self, _remove_quietly, self.mes_path)
+
+    # -- the streamed tables, read when asked for ------------------------------
+    def _table(self, name: str) -> pd.DataFrame:
+        table = self._tables.get(name)
+        if table is None:
+            if self._folder is None:
+                table = pd.DataFrame({c: pd.Series([], dtype=d) for c, d in TABLE_DTYPES[name].items()})
+            else:
+                table = self._folder.read(f"{name}.parquet")
+            self._tables[name] = table
+        return table
+
+    @property
+    def parts(self) -> pd.DataFrame:
+        """parts.parquet (read when first asked for)."""
+        return self._table("parts")
+
+    @parts.setter
+    def parts(self, value: pd.DataFrame) -> None:
+        self._tables["parts"] = value
+
+    @property
+    def events(self) -> pd.DataFrame:
+        """events.parquet (read when first asked for)."""
+        return self._table("events")
+
+    @events.setter
+    def events(self, value: pd.DataFrame) -> None:
+        self._tables["events"] = value
+
+    @property
+    def components(self) -> pd.DataFrame:
+        """components.parquet (read when first asked for)."""
+        return self._table("components")
+
+    @components.setter
+    def components(self, value: pd.DataFrame) -> None:
+        self._tables["components"] = value
+
+    @property
+    def messages(self) -> pd.DataFrame:
+        """messages.parquet (read when first asked for)."""
+        return self._table("messages")
+
+    @messages.setter
+    def messages(self, value: pd.DataFrame) -> None:
+        self._tables["messages"] = value
+
+    @property
+    def timeseries(self) -> pd.DataFrame:
+        """timeseries.parquet (read when first asked for)."""
+        return self._table("timeseries")
+
+    @timeseries.setter
+    def timeseries(self, value: pd.DataFrame) -> None:
+        self._tables["timeseries"] = value
+
+    def timeseries_of(self, entity: str) -> pd.DataFrame:
+        """The rows of the time series of ``entity`` (``line``, ``orders``, a station path),
+        without reading the rest of it."""
+        if "timeseries" in self._tables or self._folder is None:
+            ts = self.timeseries
+            return ts[ts["entity"] == entity].reset_index(drop=True)
+        return self._folder.read("timeseries.parquet", filters=[("entity", "==", entity)])
+
+    def close(self) -> None:
+        """Remove the temporary folder of the streamed tables (not a folder :meth:`save`
+        wrote); the tables already read stay readable, the others raise ValueError."""
+        if self._folder is not None:
+            self._folder.close()
+
+    def __enter__(self) -> RunResult:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def digest(self) -> str:
         """Hex sha256 of the canonical event log of the whole run (from t = 0)."""
@@ -163,9 +250,7 @@ class RunResult:
                 "events_logged": self.events_logged,
                 "events_kept": self.event_level,
                 "wall_s": self.wall_s,
-                "messages_by_type": message_summary(self.messages, self.warmup_s, self.until_s)
-                .reset_index()
-                .to_dict(orient="records"),
+                "messages_by_type": self.messages_by_type.reset_index().to_dict(orient="records"),
                 "provenance": self.provenance,
             }
         )
@@ -182,11 +267,12 @@ class RunResult:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_with(out / "stations.csv", lambda p: self.stations.to_csv(p))
-        write_with(out / "timeseries.parquet", lambda p: self.timeseries.to_parquet(p, index=False))
-        write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
-        write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
-        write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
-        write_with(out / "components.parquet", lambda p: self.components.to_parquet(p, index=False))
+        if self._folder is not None:  # the streamed tables, as they were written (a hard link where it can)
+            self._folder.export(out, STREAMED_FILES)
+        else:
+            for name in TABLE_DTYPES:
+                table = self._table(name)
+                write_with(out / f"{name}.parquet", lambda p, t=table: t.to_parquet(p, index=False))
         write_with(out / "orders.csv", lambda p: self.orders.to_csv(p, index=False))
         write_with(out / "capacity.csv", lambda p: self.capacity.to_csv(p, index=False))
         if self.urpp is not None:
@@ -205,6 +291,10 @@ class RunResult:
             text = "\n".join(self.injections) + "\n"
             write_text_atomic(out / "injections.jsonl", text)
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
+        if self._folder is not None and self._folder.owned:
+            # the tables not read yet are read from the saved folder from now on
+            self._folder.close()
+            self._folder = RunFolder(out, owned=False)
         return out
 
 
@@ -336,6 +426,8 @@ def run(
         for made_bus in made:
             made_bus.close()
         raise
+    folder = RunFolder.temporary()
+    sinks = _stream(model, folder)
     try:
         injections = None
         inject = transport.accepts_injections()
@@ -359,7 +451,7 @@ def run(
         sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
         sim.finish()
         wall = time.perf_counter() - t0
-        result = _result(model, scn, root_seed, until_s, warmup_s, wall)
+        result = _result(model, scn, root_seed, until_s, warmup_s, wall, folder, sinks)
         # the counters of the live features (summary.json ``live``); their KPIs come from them
         # and the journal (injections.jsonl) by reports.live_kpis, as recompute_kpis does
         if injections is not None:
@@ -376,6 +468,12 @@ def run(
             result.live.update(model.bus.kpis())
         result.kpis.update(live_kpis(result.live, result.injections))
         return result
+    except BaseException:
+        for sink in sinks.values():
+            with contextlib.suppress(Exception):
+                sink.close()
+        folder.close()
+        raise
     finally:
         if plan is not None:
             plan.close()
@@ -410,15 +508,52 @@ def _fault_specs(
     return tuple(specs)
 
 
-def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: float, wall: float) -> RunResult:
-    """The run's result tables, as the components hand them over, and the KPIs computed from
-    them (:func:`factory.reports.run_kpis`, the function that recomputes them from a folder)."""
+def _stream(model: Model, folder: RunFolder) -> dict[str, ParquetSink]:
+    """Attach the Parquet writers of the streamed tables (in ``folder``) to the recorder and the bus."""
+    sinks = {
+        "parts": ParquetSink(folder.file("parts.parquet"), "parts"),
+        "components": ParquetSink(folder.file("components.parquet"), "components"),
+        "events": ParquetSink(folder.file("events.parquet"), "events"),
+        "messages": ParquetSink(folder.file("messages.parquet"), "messages"),
+        "series": ParquetSink(folder.file(_SERIES_PART), "timeseries"),
+        "states": ParquetSink(folder.file(_STATES_PART), "timeseries"),
+    }
+    rec = model.sim.recorder
+    rec.stream(
+        RecordSinks(
+            parts=sinks["parts"],
+            components=sinks["components"],
+            events=sinks["events"],
+            states=StateRowSink(sinks["states"]),
+            series=sinks["series"],
+        )
+    )
+    if model.bus is not None:
+        model.bus.records.sink = sinks["messages"]
+    return sinks
+
+
+def _result(
+    model: Model,
+    scn: Scenario,
+    seed: int,
+    until_s: float,
+    warmup_s: float,
+    wall: float,
+    folder: RunFolder,
+    sinks: dict[str, ParquetSink],
+) -> RunResult:
+    """The run's result tables, as the components hand them over (the large ones streamed to
+    ``folder``), and the KPIs computed from them (:func:`factory.reports.run_kpis`, the function
+    that recomputes them from a folder, over the tables read the same way)."""
     sim = model.sim
     rec = sim.recorder
-    parts = pd.DataFrame(rec.parts.as_dict())
-    parts = parts.astype({"id": "int64", "entered_s": "float64", "left_s": "float64"})
-    messages = pd.DataFrame(model.bus.columns() if model.bus else {}, columns=list(MESSAGE_COLUMNS))
-    messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
+    digest = rec.digest()
+    if model.bus is not None:
+        model.bus.records.drain(final=True)
+    for sink in sinks.values():
+        sink.close()
+    parts = folder.read("parts.parquet")
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
     feeders = pd.DataFrame(
         [row for n in model.nodes.values() for row in n.feeder_rows()],
@@ -437,48 +572,34 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     )
     capacity = pd.DataFrame(capacity_table(scn))
     mes_path = next((path for c in model.computers.values() if (path := c.database_file()) is not None), None)
-    components = pd.DataFrame(rec.components.as_dict()).astype(
-        {"time_s": "float64", "qty": "int64", "defects": "int64", "into": "int64"}
-    )
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
     urpp = None
     if model.urpp is not None:
         urpp = pd.DataFrame(model.urpp.table(), columns=list(URPP_COLUMNS))
         urpp = urpp.astype({"id": "int64", "node": "int64", "time_s": "float64", "latency_s": "float64"})
-    events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
-    events = events.astype({"time_s": "float64", "part": "int64"})
-    ts = pd.DataFrame(rec.series)
-    if rec.level != "none":
-        states = events[events["kind"] == "state"]
-        ts_states = pd.DataFrame(
-            {
-                "time_s": states["time_s"].to_numpy(),
-                "interval_s": float("nan"),
-                "entity": states["entity"].to_numpy(),
-                "metric": "state",
-                "value": float("nan"),
-                "state": states["info"].to_numpy(),
-            }
-        )
-        ts = pd.concat([ts, ts_states], ignore_index=True) if len(ts_states) else ts
-    if not orders.empty and len(ts):
-        line = ts[ts["entity"] == "line"]
-        backlog = order_backlog(orders, parts, line["time_s"].drop_duplicates())
-        backlog["interval_s"] = backlog["time_s"].map(dict(zip(line["time_s"], line["interval_s"], strict=False)))
-        backlog["state"] = None
-        ts = pd.concat([ts, backlog[list(ts.columns)]], ignore_index=True)
-    ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
-    ts["state"] = ts["state"].astype("string")
+    # timeseries.parquet: the interval rows, the state rows, then the order book at each interval's end
+    ts_parts: list[Path | pd.DataFrame] = [folder.file(_SERIES_PART), folder.file(_STATES_PART)]
+    if not orders.empty:
+        line = read_line_rows(folder.file(_SERIES_PART))
+        if len(line):
+            backlog = order_backlog(orders, parts, line["time_s"].drop_duplicates())
+            backlog["interval_s"] = backlog["time_s"].map(dict(zip(line["time_s"], line["interval_s"], strict=False)))
+            backlog["state"] = None
+            ts_parts.append(backlog[list(TABLE_DTYPES["timeseries"])])
+    concat_parquet(folder.file("timeseries.parquet"), "timeseries", ts_parts)
+    for name in (_SERIES_PART, _STATES_PART):
+        folder.file(name).unlink()
+    window = read_message_window(folder.file("messages.parquet"), warmup_s, until_s)
     block = _model_block(model, scn)
     economics = scn.economics.model_dump(mode="json") if scn.economics is not None else None
     tables = RunTables(
         until_s=until_s,
         warmup_s=warmup_s,
         parts=parts,
-        timeseries=ts,
+        timeseries=read_line_rows(folder.file("timeseries.parquet")),
         stations=stations,
-        messages=messages,
+        messages=window,
         faults=faults,
         orders=orders,
         capacity=capacity,
@@ -503,15 +624,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         warmup_s=warmup_s,
         kpis=kpis,
         stations=stations,
-        events=events,
-        parts=parts,
-        timeseries=ts,
         events_processed=sim.events_processed(),
         events_logged=rec.n_events,
         wall_s=wall,
         event_level=rec.level,
-        messages=messages,
-        components=components,
         computers=computers,
         feeders=feeders,
         faults=faults,
@@ -522,7 +638,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         urpp=urpp,
         economics=economics,
         provenance=provenance,
-        _digest=rec.digest(),
+        messages_by_type=window.summary(),
+        _digest=digest,
+        _folder=folder,
+        _tables={"parts": parts},
     )
 
 

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import simpy
 
+from ..sim.recorder import FLUSH_ROWS, RowSink
 from ..sim.simulation import Simulation
 from .messages import Message, decode, shareable
 from .topology import PlantNetwork
@@ -39,7 +40,17 @@ from .transport import TransportError
 if TYPE_CHECKING:
     from .transport import AgentHost
 
-__all__ = ["HEADER_BYTES", "Bus", "Delivery", "Handler", "Header", "LocalBus", "MessageRecord", "Posted"]
+__all__ = [
+    "HEADER_BYTES",
+    "Bus",
+    "Delivery",
+    "Handler",
+    "Header",
+    "LocalBus",
+    "MessageRecord",
+    "MessageRecords",
+    "Posted",
+]
 
 #: Bytes of framing counted on top of a message's encoding (addresses, sequence, checksum).
 HEADER_BYTES = 64
@@ -100,6 +111,57 @@ class MessageRecord:
         return self.delivered_s - self.sent_s
 
 
+class MessageRecords(list[MessageRecord]):
+    """The records of the transmissions, in the order they were sent (the messages table).
+
+    With a :attr:`sink` (``factory.api`` gives it the writer of messages.parquet), every
+    :data:`~factory.sim.recorder.FLUSH_ROWS` records the longest run of finished ones
+    (delivered or dropped) from the oldest on is handed to it, column by column, and no
+    longer held: what is held is bounded by the messages in flight, not by the horizon.
+    :meth:`drain` with ``final`` hands over the rest at the end of the run.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.sink: RowSink | None = None
+        self._next_drain = FLUSH_ROWS
+
+    def append(self, record: MessageRecord) -> None:
+        super().append(record)
+        if self.sink is not None and len(self) >= self._next_drain:
+            self.drain()
+
+    def drain(self, final: bool = False) -> None:
+        """Hand the finished records from the oldest on (all of them if ``final``) to the sink."""
+        if self.sink is None:
+            return
+        n = len(self)
+        if not final:
+            n = next((i for i, r in enumerate(self) if r.status == "in-flight"), n)
+        if n:
+            self.sink.write(record_columns(self[:n]))
+            del self[:n]
+        self._next_drain = max(FLUSH_ROWS, 2 * len(self))
+
+
+def record_columns(recs: list[MessageRecord]) -> dict[str, list[Any]]:
+    """The messages table's columns of ``recs`` (docs/results.md, messages)."""
+    return {
+        "seq": [r.seq for r in recs],
+        "msg_id": [r.msg_id for r in recs],
+        "attempt": [r.attempt for r in recs],
+        "source": [r.source for r in recs],
+        "dest": [r.dest for r in recs],
+        "type": [r.type for r in recs],
+        "size_bytes": [r.size_bytes for r in recs],
+        "sent_s": [r.sent_s for r in recs],
+        "delivered_s": [r.delivered_s for r in recs],
+        "latency_s": [r.delivered_s - r.sent_s for r in recs],
+        "status": [r.status for r in recs],
+        "link": [r.link for r in recs],
+    }
+
+
 class Bus:
     """The interface every transport implements; see the module docstring.
 
@@ -112,7 +174,7 @@ class Bus:
         self.run = run
         self.handlers: dict[str, Handler] = {}
         self.hosts: dict[str, str] = {}
-        self.records: list[MessageRecord] = []
+        self.records = MessageRecords()
         self._seq: dict[str, int] = {}
         self._pending: dict[float, list[tuple[Header, bytes]]] = {}
         self._armed: set[float] = set()
@@ -301,25 +363,13 @@ class Bus:
 
     # -- results -------------------------------------------------------------
     def columns(self) -> dict[str, list[Any]]:
-        """The messages table as columns (the rows of :meth:`table`, column by column)."""
-        recs = self.records
-        return {
-            "seq": [r.seq for r in recs],
-            "msg_id": [r.msg_id for r in recs],
-            "attempt": [r.attempt for r in recs],
-            "source": [r.source for r in recs],
-            "dest": [r.dest for r in recs],
-            "type": [r.type for r in recs],
-            "size_bytes": [r.size_bytes for r in recs],
-            "sent_s": [r.sent_s for r in recs],
-            "delivered_s": [r.delivered_s for r in recs],
-            "latency_s": [r.delivered_s - r.sent_s for r in recs],
-            "status": [r.status for r in recs],
-            "link": [r.link for r in recs],
-        }
+        """The messages table as columns (the rows of :meth:`table`, column by column; with a
+        sink on :attr:`records`, only the records it still holds)."""
+        return record_columns(self.records)
 
     def table(self) -> list[dict[str, Any]]:
-        """One row per transmission (see docs/results.md, messages)."""
+        """One row per transmission (see docs/results.md, messages; with a sink on
+        :attr:`records`, only the records it still holds)."""
         return [
             {
                 "seq": r.seq,

@@ -27,6 +27,7 @@ import pandas as pd
 __all__ = [
     "MESSAGE_COLUMNS",
     "SHARE_COLUMNS",
+    "MessageWindow",
     "STATES",
     "STATION_COLUMNS",
     "capacity_kpis",
@@ -266,44 +267,112 @@ def _sent_in_window(messages: pd.DataFrame, warmup_s: float, until_s: float) -> 
     return messages[(sent >= warmup_s) & (sent < until_s)]
 
 
-def message_summary(messages: pd.DataFrame, warmup_s: float, until_s: float) -> pd.DataFrame:
+class MessageWindow:
+    """The transmissions of a messages table sent in the window ``[warmup_s, until_s)``,
+    reduced as its rows come (:meth:`add`, a chunk of rows at a time, in table order):
+    what :func:`message_kpis` and :func:`message_summary` need, without holding the table.
+
+    It keeps counts and the latencies of the delivered transmissions (8 bytes each and a
+    2-byte type code), in table order, so means and percentiles are those of the whole
+    table to the last bit.
+    """
+
+    def __init__(self, warmup_s: float, until_s: float) -> None:
+        self.warmup_s = warmup_s
+        self.until_s = until_s
+        self.sent = 0
+        self.delivered = 0
+        self.dropped = 0
+        #: Per type: [sent, delivered, dropped, in flight], in order of first appearance.
+        self.counts: dict[str, list[int]] = {}
+        self._lat: list[np.ndarray] = []
+        self._codes: list[np.ndarray] = []
+
+    @classmethod
+    def of(cls, messages: pd.DataFrame, warmup_s: float, until_s: float) -> MessageWindow:
+        """The window of a whole messages table."""
+        window = cls(warmup_s, until_s)
+        window.add(messages)
+        return window
+
+    def add(self, chunk: pd.DataFrame) -> None:
+        """Take the next rows of the table (columns ``type``, ``sent_s``, ``status``, ``latency_s``)."""
+        win = _sent_in_window(chunk, self.warmup_s, self.until_s)
+        if win.empty:
+            return
+        self.sent += len(win)
+        status = win["status"]
+        delivered = status == "delivered"
+        self.delivered += int(delivered.sum())
+        self.dropped += int((status == "dropped").sum())
+        for mtype, g in win.groupby("type", sort=False):
+            c = self.counts.setdefault(str(mtype), [0, 0, 0, 0])
+            st = g["status"]
+            c[0] += len(g)
+            c[1] += int((st == "delivered").sum())
+            c[2] += int((st == "dropped").sum())
+            c[3] += int((st == "in-flight").sum())
+        code = {t: i for i, t in enumerate(self.counts)}
+        self._lat.append(win.loc[delivered, "latency_s"].to_numpy(dtype=float))
+        self._codes.append(win.loc[delivered, "type"].astype(str).map(code).to_numpy(dtype=np.int16))
+
+    def _latencies(self) -> tuple[np.ndarray, np.ndarray]:
+        if not self._lat:
+            return np.empty(0), np.empty(0, dtype=np.int16)
+        return np.concatenate(self._lat), np.concatenate(self._codes)
+
+    def kpis(self) -> dict[str, Any]:
+        """Totals over the transmissions sent in the window (:func:`message_kpis`)."""
+        if self.sent == 0:
+            return {"messages_sent": 0, "messages_delivered": 0, "messages_dropped": 0, "message_latency_mean_s": math.nan}
+        lat, _ = self._latencies()
+        return {
+            "messages_sent": self.sent,
+            "messages_delivered": self.delivered,
+            "messages_dropped": self.dropped,
+            "message_latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
+        }
+
+    def summary(self) -> pd.DataFrame:
+        """Per message type (:func:`message_summary`)."""
+        cols = ["sent", "delivered", "dropped", "in_flight", "latency_mean_s", "latency_p95_s", "latency_max_s"]
+        lat_all, codes = self._latencies()
+        rows = {}
+        for i, (mtype, (sent, delivered, dropped, in_flight)) in enumerate(self.counts.items()):
+            lat = lat_all[codes == i]
+            rows[mtype] = {
+                "sent": sent,
+                "delivered": delivered,
+                "dropped": dropped,
+                "in_flight": in_flight,
+                "latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
+                "latency_p95_s": float(np.percentile(lat, 95)) if len(lat) else math.nan,
+                "latency_max_s": float(lat.max()) if len(lat) else math.nan,
+            }
+        rows = dict(sorted(rows.items(), key=lambda kv: kv[0]))
+        out = pd.DataFrame.from_dict(rows, orient="index", columns=cols)
+        out.index.name = "type"
+        return out
+
+
+def message_summary(messages: pd.DataFrame | MessageWindow, warmup_s: float, until_s: float) -> pd.DataFrame:
     """Per message type, over transmissions sent in the window: counts and latency (s).
 
     Columns: ``sent``, ``delivered``, ``dropped``, ``in_flight`` (not delivered by the
-    end), ``latency_mean_s``, ``latency_p95_s``, ``latency_max_s``.
+    end), ``latency_mean_s``, ``latency_p95_s``, ``latency_max_s``. ``messages`` is the
+    table or a :class:`MessageWindow` of it (over the same window).
     """
-    cols = ["sent", "delivered", "dropped", "in_flight", "latency_mean_s", "latency_p95_s", "latency_max_s"]
-    win = _sent_in_window(messages, warmup_s, until_s)
-    rows = {}
-    for mtype, g in sorted(win.groupby("type"), key=lambda kv: str(kv[0])) if not win.empty else []:
-        lat = g.loc[g["status"] == "delivered", "latency_s"].to_numpy(dtype=float)
-        rows[mtype] = {
-            "sent": len(g),
-            "delivered": int((g["status"] == "delivered").sum()),
-            "dropped": int((g["status"] == "dropped").sum()),
-            "in_flight": int((g["status"] == "in-flight").sum()),
-            "latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
-            "latency_p95_s": float(np.percentile(lat, 95)) if len(lat) else math.nan,
-            "latency_max_s": float(lat.max()) if len(lat) else math.nan,
-        }
-    out = pd.DataFrame.from_dict(rows, orient="index", columns=cols)
-    out.index.name = "type"
-    return out
+    if isinstance(messages, MessageWindow):
+        return messages.summary()
+    return MessageWindow.of(messages, warmup_s, until_s).summary()
 
 
-def message_kpis(messages: pd.DataFrame, warmup_s: float, until_s: float) -> dict[str, Any]:
-    """Totals over transmissions sent in the window."""
-    win = _sent_in_window(messages, warmup_s, until_s)
-    if win.empty:
-        return {"messages_sent": 0, "messages_delivered": 0, "messages_dropped": 0, "message_latency_mean_s": math.nan}
-    delivered = win["status"] == "delivered"
-    lat = win.loc[delivered, "latency_s"].to_numpy(dtype=float)
-    return {
-        "messages_sent": len(win),
-        "messages_delivered": int(delivered.sum()),
-        "messages_dropped": int((win["status"] == "dropped").sum()),
-        "message_latency_mean_s": float(lat.mean()) if len(lat) else math.nan,
-    }
+def message_kpis(messages: pd.DataFrame | MessageWindow, warmup_s: float, until_s: float) -> dict[str, Any]:
+    """Totals over transmissions sent in the window (``messages``: the table or a
+    :class:`MessageWindow` of it)."""
+    if isinstance(messages, MessageWindow):
+        return messages.kpis()
+    return MessageWindow.of(messages, warmup_s, until_s).kpis()
 
 
 def fault_kpis(faults: pd.DataFrame, warmup_s: float, until_s: float) -> dict[str, Any]:

@@ -44,6 +44,7 @@ from .economics import economics_kpis
 from .kpis import (
     MESSAGE_COLUMNS,
     STATION_COLUMNS,
+    MessageWindow,
     capacity_kpis,
     down_minutes,
     fault_kpis,
@@ -60,6 +61,8 @@ __all__ = [
     "ResultsError",
     "RunTables",
     "live_kpis",
+    "read_line_rows",
+    "read_message_window",
     "read_run_tables",
     "recompute_kpis",
     "run_kpis",
@@ -97,7 +100,10 @@ class RunTables:
         until_s, warmup_s: the observation window ``[warmup_s, until_s)``, s.
         parts, timeseries, stations, messages, faults, orders, capacity: the tables of
             parts.parquet, timeseries.parquet, stations.csv (indexed by ``station``),
-            messages.parquet, faults.csv, orders.csv and capacity.csv.
+            messages.parquet, faults.csv, orders.csv and capacity.csv. ``timeseries`` may
+            hold only its ``line`` rows (:func:`read_line_rows`; the KPIs read no other) and
+            ``messages`` be its :class:`~factory.reports.kpis.MessageWindow` over the window
+            (:func:`read_message_window`), which read the files a row group at a time.
         urpp: the URPP's table (urpp.parquet), None without a ``[urpp]``.
         unit: the product's unit (``pager``), None without a ``[product]``.
         economics: the ``[economics]`` table's fields, None without one.
@@ -114,7 +120,7 @@ class RunTables:
     parts: pd.DataFrame
     timeseries: pd.DataFrame
     stations: pd.DataFrame
-    messages: pd.DataFrame
+    messages: pd.DataFrame | MessageWindow
     faults: pd.DataFrame
     orders: pd.DataFrame
     capacity: pd.DataFrame
@@ -189,6 +195,38 @@ def _read(path: Path, reader: Callable[[Path], pd.DataFrame], optional: bool = F
     return table
 
 
+#: The columns of messages.parquet the message KPIs read.
+_WINDOW_COLUMNS = ("type", "sent_s", "status", "latency_s")
+#: Rows of a Parquet file read at a time.
+_BATCH_ROWS = 1 << 16
+
+
+def read_line_rows(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """The ``line`` rows of a timeseries.parquet (the columns the KPIs read), in file order."""
+    import pyarrow.parquet as pq
+
+    names = pq.read_schema(path).names
+    columns = [c for c in READ_COLUMNS["timeseries.parquet"] if c in names]  # a missing one: see _read
+    if "entity" not in names:
+        return pd.read_parquet(path, columns=columns)
+    return pd.read_parquet(path, columns=columns, filters=[("entity", "==", "line")])
+
+
+def read_message_window(path: str | os.PathLike[str], warmup_s: float, until_s: float) -> MessageWindow:
+    """The :class:`~factory.reports.kpis.MessageWindow` of a messages.parquet, read a batch
+    of rows at a time (what the message KPIs need, not the table)."""
+    import pyarrow.parquet as pq
+
+    window = MessageWindow(warmup_s, until_s)
+    source = pq.ParquetFile(path)
+    missing = [c for c in MESSAGE_COLUMNS if c not in source.schema_arrow.names]
+    if missing:
+        raise ValueError(f"no column {missing[0]!r}")
+    for batch in source.iter_batches(batch_size=_BATCH_ROWS, columns=list(_WINDOW_COLUMNS)):
+        window.add(batch.to_pandas())
+    return window
+
+
 def _csv(dtypes: Mapping[str, type], index: str | None = None) -> Callable[[Path], pd.DataFrame]:
     def read(path: Path) -> pd.DataFrame:
         table = pd.read_csv(path, dtype=dict(dtypes))
@@ -254,9 +292,9 @@ def read_run_tables(results_dir: str | os.PathLike[str]) -> RunTables:
         until_s=float(summary["until_s"]),
         warmup_s=float(summary["warmup_s"]),
         parts=table("parts.parquet", pd.read_parquet),
-        timeseries=table("timeseries.parquet", pd.read_parquet),
+        timeseries=table("timeseries.parquet", read_line_rows),
         stations=table("stations.csv", _csv(strings, index="station")),
-        messages=table("messages.parquet", pd.read_parquet),
+        messages=_read_window(folder / "messages.parquet", float(summary["warmup_s"]), float(summary["until_s"])),
         faults=table("faults.csv", _csv(strings)),
         orders=table("orders.csv", _csv(strings)),
         capacity=table("capacity.csv", _csv(strings)),
@@ -266,6 +304,18 @@ def read_run_tables(results_dir: str | os.PathLike[str]) -> RunTables:
         live=live,
         journal=journal,
     )
+
+
+def _read_window(path: Path, warmup_s: float, until_s: float) -> MessageWindow:
+    if not path.is_file():
+        raise ResultsError(f"{path}: missing (the KPIs are computed from it; docs/results.md)")
+    try:
+        return read_message_window(path, warmup_s, until_s)
+    except Exception as exc:  # any unreadable file is one line naming it
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if first.startswith("no column"):
+            raise ResultsError(f"{path}: {first} (the KPIs read {', '.join(MESSAGE_COLUMNS)})") from None
+        raise ResultsError(f"{path}: cannot be read ({first})") from None
 
 
 def recompute_kpis(results_dir: str | os.PathLike[str]) -> dict[str, Any]:

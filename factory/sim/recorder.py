@@ -5,6 +5,10 @@ Model code emits typed records; it never prints. The recorder
 * writes every event to the **canonical log** and hashes it (sha256) as it goes,
   so the digest covers the whole run from t = 0 whatever is kept in memory;
 * keeps the events asked for (``none``, ``summary`` or ``full``) for tables;
+* with sinks attached (:meth:`Recorder.stream`), hands the rows of its tables — parts,
+  components, kept events, the state rows and the interval rows of the time series —
+  to them every :data:`FLUSH_ROWS` rows instead of holding them, so what it holds does
+  not grow with the horizon (the results' writers are the sinks: ``factory.api``);
 * books every part that enters the system and how it leaves it (out, scrap,
   consume), so counts balance exactly and lead times come from timestamps;
 * keeps the time-weighted WIP (independent of the part timestamps);
@@ -36,11 +40,14 @@ from .states import STATE_NAMES, TimeWeighted
 
 __all__ = [
     "EVENT_LEVELS",
+    "FLUSH_ROWS",
     "FULL_ONLY_KINDS",
     "ComponentRows",
     "PartRows",
     "Recorder",
+    "RecordSinks",
     "Resettable",
+    "RowSink",
 ]
 
 #: Accepted values of the ``events`` option, least to most kept.
@@ -50,6 +57,33 @@ EVENT_LEVELS = ("none", "summary", "full")
 FULL_ONLY_KINDS = frozenset({"arrive", "start"})
 
 _FLUSH = 1 << 15
+
+#: Rows a table holds before they are handed to its sink (when it has one).
+FLUSH_ROWS = 1 << 15
+
+
+class RowSink(Protocol):
+    """Where the rows of one table go as the run goes (a Parquet writer: ``factory.api``)."""
+
+    def write(self, columns: dict[str, list[Any]]) -> None:
+        """Take these rows, column by column (every column the same length, >= 1 row)."""
+        ...
+
+
+@dataclass
+class RecordSinks:
+    """The sinks of the recorder's tables (see :meth:`Recorder.stream`); None: kept in memory.
+
+    ``events`` takes the kept events (columns ``time_s``, ``kind``, ``entity``, ``part``,
+    ``info``), ``states`` the ``state`` events among them (the same columns), ``series``
+    the interval rows of the time series (its columns: :attr:`Recorder.series`).
+    """
+
+    parts: RowSink | None = None
+    components: RowSink | None = None
+    events: RowSink | None = None
+    states: RowSink | None = None
+    series: RowSink | None = None
 
 
 class Resettable(Protocol):
@@ -76,8 +110,12 @@ class ComponentRows:
     fate: list[str] = field(default_factory=list)
     into: list[int] = field(default_factory=list)
     where: list[str] = field(default_factory=list)
+    #: Where the rows go every :data:`FLUSH_ROWS` rows (None: all kept here).
+    sink: RowSink | None = field(default=None, repr=False, compare=False)
 
     def add(self, t: float, pn: str, lot: str, qty: int, defects: int, fate: str, into: int, where: str) -> None:
+        if self.sink is not None and len(self.time_s) >= FLUSH_ROWS:
+            self.flush()
         self.time_s.append(t)
         self.part_number.append(pn)
         self.lot.append(lot)
@@ -99,6 +137,13 @@ class ComponentRows:
             "where": self.where,
         }
 
+    def flush(self) -> None:
+        """Hand the rows held to the sink (if any) and hold none."""
+        if self.sink is not None and self.time_s:
+            self.sink.write(self.as_dict())
+            for name in self.as_dict():
+                setattr(self, name, [])
+
 
 @dataclass
 class PartRows:
@@ -115,6 +160,8 @@ class PartRows:
     defects: list[int] = field(default_factory=list)
     defects_made: list[int] = field(default_factory=list)
     opportunities: list[int] = field(default_factory=list)
+    #: Where the rows go every :data:`FLUSH_ROWS` rows (None: all kept here).
+    sink: RowSink | None = field(default=None, repr=False, compare=False)
 
     def add(
         self,
@@ -130,6 +177,8 @@ class PartRows:
         opportunities: int = 0,
         defects_made: int = 0,
     ) -> None:
+        if self.sink is not None and len(self.id) >= FLUSH_ROWS:
+            self.flush()
         self.order.append(order)
         self.defects.append(defects)
         self.defects_made.append(defects_made)
@@ -156,6 +205,23 @@ class PartRows:
             "defects_made": self.defects_made,
             "opportunities": self.opportunities,
         }
+
+    def flush(self) -> None:
+        """Hand the rows held to the sink (if any) and hold none."""
+        if self.sink is not None and self.id:
+            self.sink.write(self.as_dict())
+            for name in self.as_dict():
+                setattr(self, name, [])
+
+
+def _event_columns(rows: list[tuple[float, str, str, int, str]]) -> dict[str, list[Any]]:
+    return {
+        "time_s": [r[0] for r in rows],
+        "kind": [r[1] for r in rows],
+        "entity": [r[2] for r in rows],
+        "part": [r[3] for r in rows],
+        "info": [r[4] for r in rows],
+    }
 
 
 def _order(part: Part) -> str:
@@ -207,6 +273,14 @@ class Recorder:
         }
         self._last_sample: tuple[float, float, int, int] = (0.0, 0.0, 0, 0)
         self._last_acc: dict[str, list[float]] = {}
+        self.sinks = RecordSinks()
+
+    def stream(self, sinks: RecordSinks) -> None:
+        """From now on hand the rows of the tables to ``sinks`` (every :data:`FLUSH_ROWS`
+        rows, and the rest at :meth:`close`) instead of holding them; call before the run."""
+        self.sinks = sinks
+        self.parts.sink = sinks.parts
+        self.components.sink = sinks.components
 
     # -- the event log -------------------------------------------------------
     def log(self, kind: str, entity: str, part: int = -1, info: str = "") -> None:
@@ -237,10 +311,21 @@ class Recorder:
         self._hash.update("".join([f"{k}\t{e}\t{p}\t{i}\n" for _, k, e, p, i in buf]).encode())
         self.n_events += len(buf)
         if self.level == "full":
-            self.kept.extend(buf)
+            self._keep(buf)
         elif self.level == "summary":
-            self.kept.extend([r for r in buf if r[1] not in FULL_ONLY_KINDS])
+            self._keep([r for r in buf if r[1] not in FULL_ONLY_KINDS])
         self._buf = []
+
+    def _keep(self, rows: list[tuple[float, str, str, int, str]]) -> None:
+        sinks = self.sinks
+        if sinks.events is None:
+            self.kept.extend(rows)
+        elif rows:
+            sinks.events.write(_event_columns(rows))
+        if sinks.states is not None:
+            states = [r for r in rows if r[1] == "state"]
+            if states:
+                sinks.states.write(_event_columns(states))
 
     def digest(self) -> str:
         """Hex sha256 of the canonical log written so far."""
@@ -355,6 +440,14 @@ class Recorder:
             s["value"].append(value)
             s["state"].append(state)
         self._last_sample = (now, area, self.n_in, self.n_out)
+        if self.sinks.series is not None and len(s["time_s"]) >= FLUSH_ROWS:
+            self._flush_series()
+
+    def _flush_series(self) -> None:
+        sink = self.sinks.series
+        if sink is not None and self.series["time_s"]:
+            sink.write(self.series)
+            self.series = {name: [] for name in self.series}
 
     def reset(self, now: float) -> None:
         """End of the warm-up: statistics start over at ``now``."""
@@ -393,3 +486,6 @@ class Recorder:
                 part.defects_made,
             )
         self._flush()
+        self.parts.flush()
+        self.components.flush()
+        self._flush_series()
