@@ -211,4 +211,3 @@ class RunFolder:
     def read(self, name: str, **kwargs: Any) -> pd.DataFrame:
         """``pandas.read_parquet`` of file ``name``."""
         return pd.read_parquet(self.file(name), **kwargs)
-

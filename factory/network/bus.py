@@ -50,6 +50,7 @@ __all__ = [
     "MessageRecord",
     "MessageRecords",
     "Posted",
+    "record_columns",
 ]
 
 #: Bytes of framing counted on top of a message's encoding (addresses, sequence, checksum).

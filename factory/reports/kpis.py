@@ -27,9 +27,9 @@ import pandas as pd
 __all__ = [
     "MESSAGE_COLUMNS",
     "SHARE_COLUMNS",
-    "MessageWindow",
     "STATES",
     "STATION_COLUMNS",
+    "MessageWindow",
     "capacity_kpis",
     "down_minutes",
     "fault_kpis",
@@ -324,7 +324,12 @@ class MessageWindow:
     def kpis(self) -> dict[str, Any]:
         """Totals over the transmissions sent in the window (:func:`message_kpis`)."""
         if self.sent == 0:
-            return {"messages_sent": 0, "messages_delivered": 0, "messages_dropped": 0, "message_latency_mean_s": math.nan}
+            return {
+                "messages_sent": 0,
+                "messages_delivered": 0,
+                "messages_dropped": 0,
+                "message_latency_mean_s": math.nan,
+            }
         lat, _ = self._latencies()
         return {
             "messages_sent": self.sent,

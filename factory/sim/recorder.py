@@ -44,8 +44,8 @@ __all__ = [
     "FULL_ONLY_KINDS",
     "ComponentRows",
     "PartRows",
-    "Recorder",
     "RecordSinks",
+    "Recorder",
     "Resettable",
     "RowSink",
 ]
