@@ -155,6 +155,13 @@ class RunResult:
             return ts[ts["entity"] == entity].reset_index(drop=True)
         return self._folder.read("timeseries.parquet", filters=[("entity", "==", entity)])
 
+    def rows(self, name: str) -> int:
+        """The number of rows of streamed table ``name`` (``parts``, ``events``, ``components``,
+        ``messages``, ``timeseries``), without reading it."""
+        if name in self._tables or self._folder is None:
+            return len(self._table(name))
+        return self._folder.rows(f"{name}.parquet")
+
     def close(self) -> None:
         """Remove the temporary folder of the streamed tables (not a folder :meth:`save`
         wrote); the tables already read stay readable, the others raise ValueError."""

@@ -208,6 +208,10 @@ class RunFolder:
         if self._finalizer is not None:
             self._finalizer()
 
+    def rows(self, name: str) -> int:
+        """The rows of Parquet file ``name`` (from its footer)."""
+        return int(pq.ParquetFile(self.file(name)).metadata.num_rows)
+
     def read(self, name: str, **kwargs: Any) -> pd.DataFrame:
         """``pandas.read_parquet`` of file ``name``."""
         return pd.read_parquet(self.file(name), **kwargs)

@@ -9,7 +9,6 @@ from typing import Any
 
 from ..api import RunResult
 from ..reports.display import column_scale, display_number, quantity_of
-from ..reports.kpis import message_summary
 from ..sim.timeparse import format_duration
 
 __all__ = ["format_value", "run_table"]
@@ -104,8 +103,8 @@ def _order_lines(res: RunResult) -> list[str]:
             f"  late orders     {k['orders_late']}  (shipped late {k['orders_shipped_late']},"
             f" open past due {k['orders_open_late']})",
         ]
-        ts = res.timeseries
-        book = ts[(ts["entity"] == "orders") & (ts["metric"] == "open")] if len(ts) else ts
+        ts = res.timeseries_of("orders")
+        book = ts[ts["metric"] == "open"] if len(ts) else ts
         if len(book) >= 2:
             first, last = book.iloc[0], book.iloc[-1]
             lines.append(
@@ -129,9 +128,9 @@ def _order_lines(res: RunResult) -> list[str]:
 
 def _message_lines(res: RunResult) -> list[str]:
     """Message counts and latency per type."""
-    if res.messages.empty:
+    if res.rows("messages") == 0:
         return []
-    table = message_summary(res.messages, res.warmup_s, res.until_s)
+    table = res.messages_by_type
     header = f"{'message type':<22} {'sent':>7} {'delivered':>9} {'dropped':>7} {'mean ms':>8} {'p95 ms':>8}"
     lines = [header, "-" * len(header)]
     for mtype, row in table.iterrows():
