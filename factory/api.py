@@ -311,7 +311,7 @@ def _stream(model: Model, folder: RunFolder) -> dict[str, ParquetSink]:
         )
     )
     if model.bus is not None:
-        model.bus.records.sink = sinks["messages"]
+        model.bus.records.stream(sinks["messages"])
     return sinks
 
 

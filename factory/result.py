@@ -212,6 +212,8 @@ class RunResult:
         last, so a folder with summary.json is complete. Numbers are written exactly
         (floats as their shortest round-trip text), so
         :func:`factory.reports.recompute_kpis` gives every KPI again from the folder."""
+        if self._folder is not None and self._folder.closed:
+            raise ValueError("the run's results are closed (RunResult.close()): nothing to save")
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_with(out / "stations.csv", lambda p: self.stations.to_csv(p))

@@ -115,8 +115,8 @@ class MessageRecord:
 class MessageRecords(list[MessageRecord]):
     """The records of the transmissions, in the order they were sent (the messages table).
 
-    With a :attr:`sink` (``factory.api`` gives it the writer of messages.parquet), every
-    :data:`~factory.sim.recorder.FLUSH_ROWS` records the longest run of finished ones
+    With a sink (:meth:`stream`; ``factory.api`` gives it the writer of messages.parquet),
+    every ``flush_rows`` records the longest run of finished ones
     (delivered or dropped) from the oldest on is handed to it, column by column, and no
     longer held: what is held is bounded by the messages in flight, not by the horizon.
     :meth:`drain` with ``final`` hands over the rest at the end of the run.
@@ -125,7 +125,15 @@ class MessageRecords(list[MessageRecord]):
     def __init__(self) -> None:
         super().__init__()
         self.sink: RowSink | None = None
+        self.flush_rows = FLUSH_ROWS
         self._next_drain = FLUSH_ROWS
+
+    def stream(self, sink: RowSink, flush_rows: int = FLUSH_ROWS) -> None:
+        """Hand the finished records to ``sink`` every ``flush_rows`` records from now on."""
+        if flush_rows < 1:
+            raise ValueError(f"flush_rows must be >= 1, got {flush_rows}")
+        self.sink, self.flush_rows = sink, flush_rows
+        self._next_drain = max(flush_rows, 2 * len(self))
 
     def append(self, record: MessageRecord) -> None:
         super().append(record)
@@ -142,7 +150,7 @@ class MessageRecords(list[MessageRecord]):
         if n:
             self.sink.write(record_columns(self[:n]))
             del self[:n]
-        self._next_drain = max(FLUSH_ROWS, 2 * len(self))
+        self._next_drain = max(self.flush_rows, 2 * len(self))
 
 
 def record_columns(recs: list[MessageRecord]) -> dict[str, list[Any]]:

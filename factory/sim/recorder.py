@@ -110,11 +110,12 @@ class ComponentRows:
     fate: list[str] = field(default_factory=list)
     into: list[int] = field(default_factory=list)
     where: list[str] = field(default_factory=list)
-    #: Where the rows go every :data:`FLUSH_ROWS` rows (None: all kept here).
+    #: Where the rows go every :attr:`flush_rows` rows (None: all kept here).
     sink: RowSink | None = field(default=None, repr=False, compare=False)
+    flush_rows: int = field(default=FLUSH_ROWS, repr=False, compare=False)
 
     def add(self, t: float, pn: str, lot: str, qty: int, defects: int, fate: str, into: int, where: str) -> None:
-        if self.sink is not None and len(self.time_s) >= FLUSH_ROWS:
+        if self.sink is not None and len(self.time_s) >= self.flush_rows:
             self.flush()
         self.time_s.append(t)
         self.part_number.append(pn)
@@ -160,8 +161,9 @@ class PartRows:
     defects: list[int] = field(default_factory=list)
     defects_made: list[int] = field(default_factory=list)
     opportunities: list[int] = field(default_factory=list)
-    #: Where the rows go every :data:`FLUSH_ROWS` rows (None: all kept here).
+    #: Where the rows go every :attr:`flush_rows` rows (None: all kept here).
     sink: RowSink | None = field(default=None, repr=False, compare=False)
+    flush_rows: int = field(default=FLUSH_ROWS, repr=False, compare=False)
 
     def add(
         self,
@@ -177,7 +179,7 @@ class PartRows:
         opportunities: int = 0,
         defects_made: int = 0,
     ) -> None:
-        if self.sink is not None and len(self.id) >= FLUSH_ROWS:
+        if self.sink is not None and len(self.id) >= self.flush_rows:
             self.flush()
         self.order.append(order)
         self.defects.append(defects)
@@ -274,13 +276,17 @@ class Recorder:
         self._last_sample: tuple[float, float, int, int] = (0.0, 0.0, 0, 0)
         self._last_acc: dict[str, list[float]] = {}
         self.sinks = RecordSinks()
+        self.flush_rows = FLUSH_ROWS
 
-    def stream(self, sinks: RecordSinks) -> None:
-        """From now on hand the rows of the tables to ``sinks`` (every :data:`FLUSH_ROWS`
-        rows, and the rest at :meth:`close`) instead of holding them; call before the run."""
+    def stream(self, sinks: RecordSinks, flush_rows: int = FLUSH_ROWS) -> None:
+        """From now on hand the rows of the tables to ``sinks`` (every ``flush_rows`` rows of
+        a table, and the rest at :meth:`close`) instead of holding them; call before the run."""
+        if flush_rows < 1:
+            raise ValueError(f"flush_rows must be >= 1, got {flush_rows}")
         self.sinks = sinks
-        self.parts.sink = sinks.parts
-        self.components.sink = sinks.components
+        self.flush_rows = flush_rows
+        self.parts.sink, self.parts.flush_rows = sinks.parts, flush_rows
+        self.components.sink, self.components.flush_rows = sinks.components, flush_rows
 
     # -- the event log -------------------------------------------------------
     def log(self, kind: str, entity: str, part: int = -1, info: str = "") -> None:
@@ -440,7 +446,7 @@ class Recorder:
             s["value"].append(value)
             s["state"].append(state)
         self._last_sample = (now, area, self.n_in, self.n_out)
-        if self.sinks.series is not None and len(s["time_s"]) >= FLUSH_ROWS:
+        if self.sinks.series is not None and len(s["time_s"]) >= self.flush_rows:
             self._flush_series()
 
     def _flush_series(self) -> None:
