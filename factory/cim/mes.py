@@ -172,6 +172,7 @@ class MesComputer(Computer):
                 self.db.executemany(f"INSERT INTO {table} VALUES ({marks})", rows)
                 rows.clear()
         self._n_buffered = 0
+        self.db.commit()  # each batch its own transaction: SQLite holds no run-long one
 
     def database_file(self) -> str:
         """Commit and close the database; its (temporary) file."""

@@ -10,7 +10,7 @@ waterfall, and the MSER warm-up suggestion. Times are in seconds, shares fractio
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -151,6 +151,29 @@ def _line_series(timeseries: pd.DataFrame) -> pd.DataFrame:
     return wide.sort_index()
 
 
+#: What the report reads of timeseries.parquet, events.parquet and parts.parquet.
+_SERIES_COLUMNS = ("time_s", "interval_s", "entity", "metric", "value")
+_EVENT_KINDS = ("state", "fail", "repair")
+_EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
+_PART_COLUMNS = ("id", "entered_s", "left_s", "fate")
+
+
+def _rows_of(key: str, values: tuple[str, ...], columns: tuple[str, ...]) -> Callable[[Path], pd.DataFrame]:
+    """A reader of the rows of a Parquet file whose ``key`` is one of ``values``, and of its
+    ``columns`` (those it has: a missing one is reported where it is used)."""
+
+    def read(path: Path) -> pd.DataFrame:
+        import pyarrow.parquet as pq
+
+        names = pq.read_schema(path).names
+        wanted = [c for c in columns if c in names]
+        if key not in names:
+            return pd.read_parquet(path, columns=wanted)
+        return pd.read_parquet(path, columns=wanted, filters=[(key, "in", list(values))])
+
+    return read
+
+
 def _lead_times(parts: pd.DataFrame, warmup_s: float, until_s: float) -> pd.DataFrame:
     left = pd.to_numeric(parts["left_s"], errors="coerce")
     out = parts[(parts["fate"] == "out") & (left >= warmup_s) & (left <= until_s)]
@@ -186,9 +209,10 @@ def load_run_folder(folder: Path) -> RunReport:
         return df.set_index("station")
 
     stations = read_file(folder / "stations.csv", read_stations)
-    timeseries = read_file(folder / "timeseries.parquet", pd.read_parquet)
-    events = read_file(folder / "events.parquet", pd.read_parquet)
-    parts = read_file(folder / "parts.parquet", pd.read_parquet)
+    # only the rows and columns the report reads: a long run's tables need not fit in memory
+    timeseries = read_file(folder / "timeseries.parquet", _rows_of("entity", ("line",), _SERIES_COLUMNS))
+    events = read_file(folder / "events.parquet", _rows_of("kind", _EVENT_KINDS, _EVENT_COLUMNS))
+    parts = read_file(folder / "parts.parquet", _rows_of("fate", ("out",), _PART_COLUMNS))
     kpis = compute(folder, "the KPIs from the result tables", lambda: recompute_kpis(folder))
     notes: list[str] = []
 
