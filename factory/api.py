@@ -25,22 +25,14 @@
 from __future__ import annotations
 
 import contextlib
-import json
-import math
 import os
-import shutil
-import tempfile
 import time
-import weakref
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
-from .atomic import write_text_atomic, write_with
 from .cells.feeding.components import FEEDER_COLUMNS
 from .faults.injector import FAULT_COLUMNS
 from .faults.live import LiveFaultOptions
@@ -50,9 +42,10 @@ from .network.topology import PlantNetwork
 from .network.transport import TRANSPORTS, Transport, TransportError, transport_of
 from .provenance import versions
 from .reports.economics import economics_kpis as _economics_kpis
-from .reports.kpis import MESSAGE_COLUMNS, down_minutes, message_summary, station_table
+from .reports.kpis import down_minutes, station_table
 from .reports.orders import order_backlog
-from .reports.results import RunTables, live_kpis, run_kpis
+from .reports.results import RunTables, live_kpis, read_line_rows, read_message_window, run_kpis
+from .result import RESULTS_SCHEMA_VERSION, RunResult
 from .scenario.build import Model, build
 from .scenario.capacity import capacity_table
 from .scenario.check import check_faults
@@ -63,16 +56,17 @@ from .scenario.loader import load
 from .scenario.schema import Scenario
 from .scenario.translate import problem_error
 from .scenario.urpp import URPP_COLUMNS
-from .sim.recorder import EVENT_LEVELS
+from .sim.recorder import EVENT_LEVELS, RecordSinks
 from .sim.simulation import Simulation
 from .sim.timeparse import parse_duration
+from .store import TABLE_DTYPES, ParquetSink, RunFolder, StateRowSink, concat_parquet
 
 __all__ = ["BUSES", "RESULTS_SCHEMA_VERSION", "RunResult", "default_interval", "down_minutes", "economics_kpis", "run"]
 
-#: Version of the layout of saved results (docs/results.md); 2: provenance.inputs and inputs_sha256.
-RESULTS_SCHEMA_VERSION = 2
-
 EVENT_COLUMNS = ("time_s", "kind", "entity", "part", "info")
+
+#: The parts of timeseries.parquet while the run goes (interval rows, state rows).
+_SERIES_PART, _STATES_PART = "timeseries-intervals.part.parquet", "timeseries-states.part.parquet"
 
 #: The transports ``run`` knows, by name (``bus="local"``): :data:`factory.network.TRANSPORTS`.
 BUSES = TRANSPORTS
@@ -84,128 +78,6 @@ def default_interval(until_s: float) -> float:
     if until_s < 86400.0:
         return until_s / 24.0
     return max(3600.0, until_s / 1000.0)
-
-
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, np.generic):  # numpy scalars
-        return _json_safe(value.item())
-    return value
-
-
-@dataclass
-class RunResult:
-    """The results of one run (see docs/results.md for every field and file)."""
-
-    scenario: str
-    scenario_path: str
-    scenario_sha256: str
-    seed: int
-    until_s: float
-    warmup_s: float
-    kpis: dict[str, Any]
-    stations: pd.DataFrame
-    events: pd.DataFrame
-    parts: pd.DataFrame
-    timeseries: pd.DataFrame
-    events_processed: int
-    events_logged: int
-    wall_s: float
-    event_level: str
-    messages: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(MESSAGE_COLUMNS)))
-    components: pd.DataFrame = field(default_factory=pd.DataFrame)
-    orders: pd.DataFrame = field(default_factory=pd.DataFrame)
-    capacity: pd.DataFrame = field(default_factory=pd.DataFrame)
-    model: dict[str, Any] = field(default_factory=dict)
-    mes_path: str | None = None
-    computers: pd.DataFrame = field(default_factory=pd.DataFrame)
-    feeders: pd.DataFrame = field(default_factory=pd.DataFrame)
-    faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
-    injections: list[str] = field(default_factory=list)
-    urpp: pd.DataFrame | None = None
-    economics: dict[str, Any] | None = None
-    live: dict[str, Any] = field(default_factory=dict)
-    provenance: dict[str, Any] = field(default_factory=dict)
-    _digest: str = ""
-
-    def __post_init__(self) -> None:
-        # the run's MES database is a temporary file until save() puts it into a results
-        # folder; a result never saved takes it with it when it is garbage collected
-        if self.mes_path is not None and Path(self.mes_path).parent == Path(tempfile.gettempdir()):
-            weakref.finalize(self, _remove_quietly, self.mes_path)
-
-    def digest(self) -> str:
-        """Hex sha256 of the canonical event log of the whole run (from t = 0)."""
-        return self._digest
-
-    def summary(self) -> dict[str, Any]:
-        """The content of summary.json (JSON-safe: NaN becomes null)."""
-        return _json_safe(
-            {
-                "results_schema": RESULTS_SCHEMA_VERSION,
-                "scenario": self.scenario,
-                "scenario_path": self.scenario_path,
-                "scenario_sha256": self.scenario_sha256,
-                "seed": self.seed,
-                "until_s": self.until_s,
-                "warmup_s": self.warmup_s,
-                "digest": self._digest,
-                "kpis": self.kpis,
-                "model": self.model,
-                "economics": self.economics,
-                "live": self.live,
-                "events_processed": self.events_processed,
-                "events_logged": self.events_logged,
-                "events_kept": self.event_level,
-                "wall_s": self.wall_s,
-                "messages_by_type": message_summary(self.messages, self.warmup_s, self.until_s)
-                .reset_index()
-                .to_dict(orient="records"),
-                "provenance": self.provenance,
-            }
-        )
-
-    def save(self, out_dir: str | os.PathLike[str]) -> Path:
-        """Write summary.json, stations.csv, timeseries.parquet, events.parquet,
-        parts.parquet, components.parquet, messages.parquet, computers.csv,
-        feeders.csv, faults.csv, orders.csv, capacity.csv (and mes.sqlite with an
-        MES, urpp.parquet with a URPP, and injections.jsonl after live injection or
-        a replay) into ``out_dir``. Each file is written atomically and summary.json
-        last, so a folder with summary.json is complete. Numbers are written exactly
-        (floats as their shortest round-trip text), so
-        :func:`factory.reports.recompute_kpis` gives every KPI again from the folder."""
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        write_with(out / "stations.csv", lambda p: self.stations.to_csv(p))
-        write_with(out / "timeseries.parquet", lambda p: self.timeseries.to_parquet(p, index=False))
-        write_with(out / "events.parquet", lambda p: self.events.to_parquet(p, index=False))
-        write_with(out / "parts.parquet", lambda p: self.parts.to_parquet(p, index=False))
-        write_with(out / "messages.parquet", lambda p: self.messages.to_parquet(p, index=False))
-        write_with(out / "components.parquet", lambda p: self.components.to_parquet(p, index=False))
-        write_with(out / "orders.csv", lambda p: self.orders.to_csv(p, index=False))
-        write_with(out / "capacity.csv", lambda p: self.capacity.to_csv(p, index=False))
-        if self.urpp is not None:
-            urpp = self.urpp
-            write_with(out / "urpp.parquet", lambda p: urpp.to_parquet(p, index=False))
-        if self.mes_path is not None:
-            src = self.mes_path
-            write_with(out / "mes.sqlite", lambda p: _copy(src, p))
-            if src != str(out / "mes.sqlite") and Path(src).parent == Path(tempfile.gettempdir()):
-                os.unlink(src)
-            self.mes_path = str(out / "mes.sqlite")
-        write_with(out / "computers.csv", lambda p: self.computers.to_csv(p, index=False))
-        write_with(out / "feeders.csv", lambda p: self.feeders.to_csv(p, index=False))
-        write_with(out / "faults.csv", lambda p: self.faults.to_csv(p, index=False))
-        if self.injections:
-            text = "\n".join(self.injections) + "\n"
-            write_text_atomic(out / "injections.jsonl", text)
-        write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2, sort_keys=False) + "\n")
-        return out
 
 
 ProgressCallback = Callable[[float, float], None]
@@ -336,6 +208,8 @@ def run(
         for made_bus in made:
             made_bus.close()
         raise
+    folder = RunFolder.temporary()
+    sinks = _stream(model, folder)
     try:
         injections = None
         inject = transport.accepts_injections()
@@ -359,7 +233,7 @@ def run(
         sim.run(until_s, warmup=warmup_s, interval=interval, progress=progress)
         sim.finish()
         wall = time.perf_counter() - t0
-        result = _result(model, scn, root_seed, until_s, warmup_s, wall)
+        result = _result(model, scn, root_seed, until_s, warmup_s, wall, folder, sinks)
         # the counters of the live features (summary.json ``live``); their KPIs come from them
         # and the journal (injections.jsonl) by reports.live_kpis, as recompute_kpis does
         if injections is not None:
@@ -376,6 +250,12 @@ def run(
             result.live.update(model.bus.kpis())
         result.kpis.update(live_kpis(result.live, result.injections))
         return result
+    except BaseException:
+        for sink in sinks.values():
+            with contextlib.suppress(Exception):
+                sink.close()
+        folder.close()
+        raise
     finally:
         if plan is not None:
             plan.close()
@@ -410,15 +290,52 @@ def _fault_specs(
     return tuple(specs)
 
 
-def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: float, wall: float) -> RunResult:
-    """The run's result tables, as the components hand them over, and the KPIs computed from
-    them (:func:`factory.reports.run_kpis`, the function that recomputes them from a folder)."""
+def _stream(model: Model, folder: RunFolder) -> dict[str, ParquetSink]:
+    """Attach the Parquet writers of the streamed tables (in ``folder``) to the recorder and the bus."""
+    sinks = {
+        "parts": ParquetSink(folder.file("parts.parquet"), "parts"),
+        "components": ParquetSink(folder.file("components.parquet"), "components"),
+        "events": ParquetSink(folder.file("events.parquet"), "events"),
+        "messages": ParquetSink(folder.file("messages.parquet"), "messages"),
+        "series": ParquetSink(folder.file(_SERIES_PART), "timeseries"),
+        "states": ParquetSink(folder.file(_STATES_PART), "timeseries"),
+    }
+    rec = model.sim.recorder
+    rec.stream(
+        RecordSinks(
+            parts=sinks["parts"],
+            components=sinks["components"],
+            events=sinks["events"],
+            states=StateRowSink(sinks["states"]),
+            series=sinks["series"],
+        )
+    )
+    if model.bus is not None:
+        model.bus.records.stream(sinks["messages"])
+    return sinks
+
+
+def _result(
+    model: Model,
+    scn: Scenario,
+    seed: int,
+    until_s: float,
+    warmup_s: float,
+    wall: float,
+    folder: RunFolder,
+    sinks: dict[str, ParquetSink],
+) -> RunResult:
+    """The run's result tables, as the components hand them over (the large ones streamed to
+    ``folder``), and the KPIs computed from them (:func:`factory.reports.run_kpis`, the function
+    that recomputes them from a folder, over the tables read the same way)."""
     sim = model.sim
     rec = sim.recorder
-    parts = pd.DataFrame(rec.parts.as_dict())
-    parts = parts.astype({"id": "int64", "entered_s": "float64", "left_s": "float64"})
-    messages = pd.DataFrame(model.bus.columns() if model.bus else {}, columns=list(MESSAGE_COLUMNS))
-    messages = messages.astype({"sent_s": "float64", "delivered_s": "float64", "latency_s": "float64"})
+    digest = rec.digest()
+    if model.bus is not None:
+        model.bus.records.drain(final=True)
+    for sink in sinks.values():
+        sink.close()
+    parts = folder.read("parts.parquet")
     computers = pd.DataFrame([c.stats() for c in model.computers.values()])
     feeders = pd.DataFrame(
         [row for n in model.nodes.values() for row in n.feeder_rows()],
@@ -437,48 +354,34 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
     )
     capacity = pd.DataFrame(capacity_table(scn))
     mes_path = next((path for c in model.computers.values() if (path := c.database_file()) is not None), None)
-    components = pd.DataFrame(rec.components.as_dict()).astype(
-        {"time_s": "float64", "qty": "int64", "defects": "int64", "into": "int64"}
-    )
     raw = pd.DataFrame([n.raw_stats() for n in model.nodes.values()])
     stations = station_table(raw, until_s - warmup_s)
     urpp = None
     if model.urpp is not None:
         urpp = pd.DataFrame(model.urpp.table(), columns=list(URPP_COLUMNS))
         urpp = urpp.astype({"id": "int64", "node": "int64", "time_s": "float64", "latency_s": "float64"})
-    events = pd.DataFrame.from_records(rec.events(), columns=list(EVENT_COLUMNS))
-    events = events.astype({"time_s": "float64", "part": "int64"})
-    ts = pd.DataFrame(rec.series)
-    if rec.level != "none":
-        states = events[events["kind"] == "state"]
-        ts_states = pd.DataFrame(
-            {
-                "time_s": states["time_s"].to_numpy(),
-                "interval_s": float("nan"),
-                "entity": states["entity"].to_numpy(),
-                "metric": "state",
-                "value": float("nan"),
-                "state": states["info"].to_numpy(),
-            }
-        )
-        ts = pd.concat([ts, ts_states], ignore_index=True) if len(ts_states) else ts
-    if not orders.empty and len(ts):
-        line = ts[ts["entity"] == "line"]
-        backlog = order_backlog(orders, parts, line["time_s"].drop_duplicates())
-        backlog["interval_s"] = backlog["time_s"].map(dict(zip(line["time_s"], line["interval_s"], strict=False)))
-        backlog["state"] = None
-        ts = pd.concat([ts, backlog[list(ts.columns)]], ignore_index=True)
-    ts = ts.astype({"time_s": "float64", "interval_s": "float64", "value": "float64"})
-    ts["state"] = ts["state"].astype("string")
+    # timeseries.parquet: the interval rows, the state rows, then the order book at each interval's end
+    ts_parts: list[Path | pd.DataFrame] = [folder.file(_SERIES_PART), folder.file(_STATES_PART)]
+    if not orders.empty:
+        line = read_line_rows(folder.file(_SERIES_PART))
+        if len(line):
+            backlog = order_backlog(orders, parts, line["time_s"].drop_duplicates())
+            backlog["interval_s"] = backlog["time_s"].map(dict(zip(line["time_s"], line["interval_s"], strict=False)))
+            backlog["state"] = None
+            ts_parts.append(backlog[list(TABLE_DTYPES["timeseries"])])
+    concat_parquet(folder.file("timeseries.parquet"), "timeseries", ts_parts)
+    for name in (_SERIES_PART, _STATES_PART):
+        folder.file(name).unlink()
+    window = read_message_window(folder.file("messages.parquet"), warmup_s, until_s)
     block = _model_block(model, scn)
     economics = scn.economics.model_dump(mode="json") if scn.economics is not None else None
     tables = RunTables(
         until_s=until_s,
         warmup_s=warmup_s,
         parts=parts,
-        timeseries=ts,
+        timeseries=read_line_rows(folder.file("timeseries.parquet")),
         stations=stations,
-        messages=messages,
+        messages=window,
         faults=faults,
         orders=orders,
         capacity=capacity,
@@ -503,15 +406,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         warmup_s=warmup_s,
         kpis=kpis,
         stations=stations,
-        events=events,
-        parts=parts,
-        timeseries=ts,
         events_processed=sim.events_processed(),
         events_logged=rec.n_events,
         wall_s=wall,
         event_level=rec.level,
-        messages=messages,
-        components=components,
         computers=computers,
         feeders=feeders,
         faults=faults,
@@ -522,7 +420,10 @@ def _result(model: Model, scn: Scenario, seed: int, until_s: float, warmup_s: fl
         urpp=urpp,
         economics=economics,
         provenance=provenance,
-        _digest=rec.digest(),
+        messages_by_type=window.summary(),
+        _digest=digest,
+        _folder=folder,
+        _tables={"parts": parts},
     )
 
 
@@ -550,12 +451,3 @@ def _model_block(model: Model, scn: Scenario) -> dict[str, Any]:
         "variants": len(product.variants()) if product else None,
         "unit": product.unit if product else None,
     }
-
-
-def _remove_quietly(path: str) -> None:
-    with contextlib.suppress(FileNotFoundError):
-        os.unlink(path)
-
-
-def _copy(src: str, dst: Path) -> None:
-    shutil.copyfile(src, dst)
