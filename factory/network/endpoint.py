@@ -73,7 +73,10 @@ class Endpoint:
         self.journal_s = journal_s
         #: Per destination: (sent at s, msg_id, message) of the messages that are not commands.
         self._journal: dict[str, deque[tuple[float, int, Message]]] = {}
-        self._seen: set[tuple[str, int]] = set()
+        #: Per source, one bit per msg_id received (ids are the sender's send sequence,
+        #: 0, 1, 2, ...): a bitmap instead of a set of (source, id) pairs, so remembering
+        #: every message received costs 1 bit per id a sender used, not ~100 bytes.
+        self._seen: dict[str, bytearray] = {}
         self.n_duplicates = 0
         self.n_retries = 0
         self.n_given_up = 0
@@ -185,9 +188,32 @@ class Endpoint:
             return
         if msg.ACK:
             self.bus.send(self.path, header.source, Ack(of_source=header.source, of_id=header.msg_id))
-        key = (header.source, header.msg_id)
-        if key in self._seen:
+        if _seen_before(self._seen, header.source, header.msg_id):
             self.n_duplicates += 1
             return
-        self._seen.add(key)
         self.on_message(delivery)
+
+
+def _seen_before(seen: dict[str, bytearray], source: str, msg_id: int) -> bool:
+    """Whether ``msg_id`` of ``source`` was received before; marks it received.
+
+    >>> seen: dict[str, bytearray] = {}
+    >>> [_seen_before(seen, "a", i) for i in (0, 9, 0, 9, 10)]
+    [False, False, True, True, False]
+    >>> _seen_before(seen, "b", 0), len(seen["a"]) >= 2
+    (False, True)
+    """
+    if msg_id < 0:
+        raise ValueError(f"{source}: message id {msg_id} is negative")
+    bits = seen.get(source)
+    if bits is None:
+        bits = seen[source] = bytearray(64)
+    byte = msg_id >> 3
+    if byte >= len(bits):
+        # grow by at least half again, so a long run extends its bitmaps a few dozen times
+        bits.extend(bytes(max(byte + 1 - len(bits), len(bits) >> 1)))
+    mask = 1 << (msg_id & 7)
+    if bits[byte] & mask:
+        return True
+    bits[byte] |= mask
+    return False

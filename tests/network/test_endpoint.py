@@ -82,3 +82,22 @@ def test_reports_need_no_ack() -> None:
     assert done.triggered and done.value is True
     sim.run(1.0)
     assert [r.type for r in bus.records] == ["status-report"]
+
+
+def test_replayed_messages_are_recognised_across_thousands_of_ids() -> None:
+    # the receiver remembers every (source, msg_id) it handled (a bitmap per source):
+    # interleave commands and reports so the ids a receiver sees are sparse and past
+    # several bitmap extensions, then replay the sender's journal: every replayed report
+    # is a duplicate, none is handled twice
+    sim, _bus, area, cell, received = setup([])
+    n = 3000
+    for i in range(n):
+        area.send("cim/cell", StatusReport(source="cim/area", state="up", t_s=float(i)))
+        if i % 7 == 0:
+            area.send("cim/cell", REQ)
+    sim.run(5.0)
+    handled, retried = len(received), cell.n_duplicates  # commands retried in the burst
+    assert handled == n + len(range(0, n, 7)) and retried == area.n_retries
+    assert area.resend("cim/cell", since_s=0.0) == n
+    sim.run(10.0)
+    assert len(received) == handled and cell.n_duplicates == retried + n
