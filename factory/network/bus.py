@@ -258,11 +258,6 @@ class Bus:
             log("deliver", header.dest, -1, f"{header.type} {header.source}#{header.seq}")
             delivered(header, payload, now)
             self.handlers[header.dest](Delivery(header, message, now))
-        self.admitted()
-
-    def admitted(self) -> None:
-        """Hook: an admission step is over (a transport that batches what the handlers sent
-        puts it now); the default does nothing."""
 
     def receive(self, header: Header, payload: bytes) -> bytes:
         """Hook: the bytes the receiver gets for ``header`` (a transport that moves them for

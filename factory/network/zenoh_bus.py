@@ -9,20 +9,19 @@ arrives (latency, bandwidth, cut links, drops: the same model as
   connected to it; a controller publishes with the session of its area and the
   hub receives, so every message leaves one session, crosses a socket and comes
   out of another;
-* what a sending area's controllers send in one admission step (the handlers'
-  answers) waits in the area's outbox and goes at the end of the step in **one
-  put** on ``factory/<run>/from/<area>`` (:func:`frame`): its payload the
-  messages' canonical JSON separated by ``\x1e`` (canonical JSON escapes every
-  control character), its attachment the UTF-8 text ``source path, sequence`` of
-  each message separated by ``\x1f``. The outboxes are also put before a receive
-  that does not find its message (it may be in one) and when a message is lost;
+* a message is put when it is sent (the earliest it can go), on
+  ``factory/<run>/from/<sending area>``, its payload the message schema's
+  canonical JSON, its attachment the UTF-8 text ``source path, sequence``
+  separated by ``\x1f`` (the framing of :mod:`factory.network.zenoh_frames`,
+  which can carry several messages in one put: batching the puts of an admission
+  step halved the puts but doubled the waits, so a put carries one);
 * the sessions use zenoh's low-latency transport: a put is written to the socket
   by the thread that puts and read by one task on the other side;
 * what arrives waits in the hub's zenoh queue (a FIFO channel: no Python
   callback per message competing with the simulation for the interpreter); when
   the simulated network says a message has arrived, the bus's admission step
   takes it from the inbox, draining the queue into the inbox first if it is not
-  there (:func:`unframe`: one split per batch) — and, if zenoh has not delivered
+  there (:func:`unframe`) — and, if zenoh has not delivered
   it yet, waits in wall-clock time (polling and yielding the core for
   ``_SPIN_S``, then sleeping between polls) — and decodes what came over zenoh.
   Simulated time never passes a delivery that has not been received. Receivers
@@ -102,18 +101,6 @@ _UNIX_PATH_MAX = 107  # sun_path holds 108 bytes with the terminating NUL
 _SPIN_S = 0.002  # wall seconds to poll for a message not received yet before sleeping between polls
 _FIFO = 1 << 20  # messages a session's queue holds (more than ever are in flight at once)
 _counter = itertools.count()
-
-
-class _Outbox:
-    """The messages from one area to another sent since the last flush, and the publisher
-    that puts them."""
-
-    __slots__ = ("keys", "payloads", "pub")
-
-    def __init__(self, pub: Any) -> None:
-        self.pub = pub
-        self.keys: list[str] = []
-        self.payloads: list[bytes] = []
 
 
 def private_endpoint() -> str:
@@ -232,9 +219,8 @@ class ZenohBus(Bus):
         self._area_of: dict[str, str] = {}
         self._sessions: dict[str, Any] = {}
         self._subscribers: list[Any] = []
-        self._outboxes: dict[str, _Outbox] = {}  # by sending area
-        self._out_of: dict[str, _Outbox] = {}  # by sender path
-        self._due: list[_Outbox] = []  # outboxes holding messages not put yet
+        self._publishers: dict[str, Any] = {}  # by sending area
+        self._pub_of: dict[str, Any] = {}  # by sender path
         self.n_puts = 0
         self.waited_s = 0.0  # wall seconds spent waiting for zenoh
         self._closed = False
@@ -332,25 +318,24 @@ class ZenohBus(Bus):
         name = header.dest.rsplit("/", 1)[-1]
         return f"factory/{self.run}/{self.area(header.dest)}/{name}/{header.type}"
 
-    def _outbox(self, source: str) -> _Outbox:
+    def _publisher(self, source: str) -> Any:
         area = self.area(source)
-        out = self._outboxes.get(area)
-        if out is None:  # one publisher per sending area: declared once, reused
+        pub = self._publishers.get(area)
+        if pub is None:  # one publisher per sending area: declared once, reused
             key = f"factory/{self.run}/from/{area}"
-            pub = self._sessions[area].declare_publisher(key, congestion_control=self._block)
-            out = self._outboxes[area] = _Outbox(pub)
-        self._out_of[source] = out
-        return out
+            pub = self._publishers[area] = self._sessions[area].declare_publisher(key, congestion_control=self._block)
+        self._pub_of[source] = pub
+        return pub
 
     def transport(self, header: Header, payload: bytes, size: int, record: MessageRecord) -> None:
-        out = self._out_of.get(header.source)
-        if out is None:
-            out = self._outbox(header.source)
-        if not out.payloads:
-            self._due.append(out)
-        out.keys.append(f"{header.source}{SEP}{header.seq}")
-        out.payloads.append(payload)
+        pub = self._pub_of.get(header.source)
+        if pub is None:
+            pub = self._publisher(header.source)
+        # put at once (the earliest it can go: batching the puts of an admission step
+        # halved the puts but doubled the waits, see docs/network.md)
+        pub.put(payload, attachment=f"{header.source}{SEP}{header.seq}")
         self.n_published += 1
+        self.n_puts += 1
         self.network.transmit(
             self.hosts[header.source],
             self.hosts[header.dest],
@@ -360,26 +345,8 @@ class ZenohBus(Bus):
             self.announcer(header, payload),
         )
 
-    def _flush(self) -> None:
-        """Put what was sent since the last flush: one zenoh put per sending area."""
-        due = self._due
-        if not due:
-            return
-        for out in due:
-            for payload, att in frame(out.keys, out.payloads):
-                out.pub.put(payload, attachment=att)
-                self.n_puts += 1
-            out.keys.clear()
-            out.payloads.clear()
-        due.clear()
-
-    def admitted(self) -> None:
-        """What the handlers sent in this admission step goes now, in one put per sending area."""
-        self._flush()
-
     def _lost(self, header: Header, record: MessageRecord, link: str) -> None:
         key = (header.source, header.seq)
-        self._flush()
         self._drain()
         if self._inbox.pop(key, None) is None:
             self._dropped.add(key)
@@ -392,7 +359,6 @@ class ZenohBus(Bus):
         data = inbox.pop(key, None)
         if data is not None:
             return data
-        self._flush()  # it may be in a batch not put yet
         self._drain()
         data = inbox.pop(key, None)
         if data is not None:
@@ -456,7 +422,7 @@ class ZenohBus(Bus):
         if self._closed:
             return
         self._closed = True
-        for sub in [*(o.pub for o in self._outboxes.values()), *self._subscribers]:
+        for sub in [*self._publishers.values(), *self._subscribers]:
             try:
                 sub.undeclare()
             except Exception:  # pragma: no cover - closing anyway

@@ -35,11 +35,9 @@ def test_a_zenoh_run_has_the_digest_of_the_local_run(scenario: Path, until: str)
     over = factory.run(scenario, until=until, events="none", bus="zenoh", on_model=lambda m: buses.append(m.bus))
     assert over.digest() == local.digest()
     assert over.kpis["messages_sent"] == local.kpis["messages_sent"] > 100
-    # every message went over zenoh; on the Bandit line some puts carry several (the batches of an
-    # admission step; the flexible cell sends at most one message per route and step)
+    # every message went over zenoh, each in a put of its own
     bus = buses[0]
-    assert bus.n_published >= over.kpis["messages_sent"] and bus.n_puts <= bus.n_published
-    assert scenario != BANDIT or bus.n_puts < 0.9 * bus.n_published
+    assert bus.n_published == bus.n_puts >= over.kpis["messages_sent"]
     pd_cols = ["seq", "source", "dest", "type", "sent_s", "delivered_s", "status"]
     assert over.messages[pd_cols].equals(local.messages[pd_cols])
 
