@@ -14,7 +14,7 @@ arrives (latency, bandwidth, cut links, drops: the same model as
   canonical JSON, its attachment the UTF-8 text ``source path, sequence``
   separated by ``\x1f`` (the framing of :mod:`factory.network.zenoh_frames`,
   which can carry several messages in one put: batching the puts of an admission
-  step halved the puts but doubled the waits, so a put carries one);
+  step halved the puts but gave about 8 times the waits, so a put carries one);
 * the sessions use zenoh's low-latency transport: a put is written to the socket
   by the thread that puts and read by one task on the other side;
 * what arrives waits in the hub's zenoh queue (a FIFO channel: no Python
@@ -332,7 +332,7 @@ class ZenohBus(Bus):
         if pub is None:
             pub = self._publisher(header.source)
         # put at once (the earliest it can go: batching the puts of an admission step
-        # halved the puts but doubled the waits, see docs/network.md)
+        # halved the puts but gave about 8 times the waits, see docs/network.md)
         pub.put(payload, attachment=f"{header.source}{SEP}{header.seq}")
         self.n_published += 1
         self.n_puts += 1
