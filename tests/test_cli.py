@@ -199,3 +199,29 @@ def test_the_progress_bar_waits_2_s_on_a_terminal_and_ends_with_the_last_state(
     assert "50.0%" in slow.getvalue() and "100.0%  1h/1h simulated" in lines[-1] and lines[-1].endswith("\n")
     monkeypatch.setenv("TERM", "dumb")
     assert not ProgressBar.for_run("auto", _Terminal()).enabled and ProgressBar.for_run("always", io.StringIO()).enabled
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("extra", [[], ["--out", "OUT"]])
+def test_run_leaves_no_temporary_folder_even_when_the_process_ends_abruptly(
+    two: Path, tmp_path: Path, extra: list[str]
+) -> None:
+    # a run's tables stream into a temporary folder; the command removes it when done, so a
+    # process that ends with os._exit (a forked or pooled worker: no finalizers) leaves none
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    out = tmp_path / "out"
+    args = ["run", str(two), "--until", "50h", *[str(out) if a == "OUT" else a for a in extra]]
+    code = f"import os, sys; from factory.cli import main; c = main({args!r}); sys.stdout.flush(); os._exit(c)"
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=100,
+        env={**os.environ, "TMPDIR": str(tmp)},
+    )
+    assert done.returncode == 0, done.stderr
+    assert "throughput" in done.stdout
+    assert sorted(p.name for p in tmp.iterdir()) == []
+    if extra:
+        assert (out / "parts.parquet").is_file() and (out / "summary.json").is_file()

@@ -153,11 +153,14 @@ def run_replication(task: Task) -> dict[str, Any]:
         log.info("replication %s:%d failed: %s", task.point, task.replication, exc)
         return failed_row(task, f"{type(exc).__name__}: {exc}", 1, wall)
     wall = time.perf_counter() - t0
-    row = _head(task, "ok", "", wall, res.digest())
-    for key, value in res.kpis.items():
-        v = _scalar(value)
-        if v is None or key in row:
-            continue
-        row[key] = v
+    # the row needs the KPIs only: the result's temporary folder goes now (a pool worker
+    # ends with os._exit, which runs no garbage-collection finalizer)
+    with res:
+        row = _head(task, "ok", "", wall, res.digest())
+        for key, value in res.kpis.items():
+            v = _scalar(value)
+            if v is None or key in row:
+                continue
+            row[key] = v
     row["mission"] = mission_of(task.mission, row)
     return row

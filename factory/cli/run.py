@@ -158,14 +158,15 @@ def main(args: argparse.Namespace) -> int:
         return 1
     finally:
         bar.close()
-    if args.out is not None:
-        res.save(args.out)
-    if args.json:
-        doc = res.summary()
-        doc["stations"] = json.loads(res.stations.reset_index().to_json(orient="records"))
-        print(json.dumps(doc, indent=2))
-    else:
-        print(run_table(res))
+    with res:  # the temporary folder goes when the command is done, not at interpreter exit
         if args.out is not None:
-            print(f"\nresults written to {args.out}")
+            res.save(args.out)
+        if args.json:
+            doc = res.summary()
+            doc["stations"] = json.loads(res.stations.reset_index().to_json(orient="records"))
+            print(json.dumps(doc, indent=2))
+        else:
+            print(run_table(res))
+            if args.out is not None:
+                print(f"\nresults written to {args.out}")
     return 0
