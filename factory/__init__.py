@@ -19,9 +19,9 @@ scenario.
 from __future__ import annotations
 
 import importlib
-import importlib.util
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from ._lazy import lazy_namespace
 from ._version import __version__
 
 if TYPE_CHECKING:
@@ -107,20 +107,9 @@ _LAZY: dict[str, tuple[str, str]] = {
 _REGISTRIES = frozenset({"FAULT_KINDS", "NODE_KINDS"})
 
 
-def __getattr__(name: str) -> Any:
-    """A public name, imported from its module on first use, or a sub-package (``factory.cells``)."""
-    if name in _LAZY:
-        if name in _REGISTRIES:
-            importlib.import_module(".scenario.kinds", __name__)
-        module, attr = _LAZY[name]
-        value = getattr(importlib.import_module(module, __name__), attr)
-    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        value = importlib.import_module(f"{__name__}.{name}")
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
+def _kinds_first(name: str) -> None:
+    if name in _REGISTRIES:
+        importlib.import_module(".scenario.kinds", __name__)
 
 
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_namespace(__name__, _LAZY, __all__, globals(), before=_kinds_first)

@@ -68,7 +68,7 @@ def _loaded(modules: set[str], libraries: tuple[str, ...]) -> list[str]:
 def test_import_factory_loads_nothing_but_the_package() -> None:
     modules = _modules("import factory")
     assert _loaded(modules, HEAVY + MODEL) == []
-    assert {m for m in modules if m.startswith("factory")} == {"factory", "factory._version"}
+    assert {m for m in modules if m.startswith("factory")} == {"factory", "factory._lazy", "factory._version"}
 
 
 @pytest.mark.timeout(120)
